@@ -1,0 +1,98 @@
+"""Kinematic read-outs of a built model: OpenSim coordinates, couplings, musculotendon lengths, moment arms.
+
+These functions take a compiled ``mujoco.MjModel`` produced by :mod:`musclewalk.model.mjcf_build`.
+Coordinate values are in rad (rotational) or m (translational).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Coupling:
+    """A joint equality ``slide - slide_ref = poly(coord - coord_ref)`` (qpos addresses and polynomial)."""
+
+    slide_qadr: int
+    coord_qadr: int
+    slide_ref: float
+    coord_ref: float
+    polycoef: tuple[float, float, float, float, float]
+
+    def value(self, q: float) -> float:
+        x = q - self.coord_ref
+        a = self.polycoef
+        return self.slide_ref + a[0] + x * (a[1] + x * (a[2] + x * (a[3] + x * a[4])))
+
+    def slope(self, q: float) -> float:
+        x = q - self.coord_ref
+        a = self.polycoef
+        return a[1] + x * (2 * a[2] + x * (3 * a[3] + x * 4 * a[4]))
+
+
+def couplings(model: mujoco.MjModel) -> list[Coupling]:
+    """The joint-coupling equalities of ``model`` (active joint equalities with two joints)."""
+    out = []
+    for i in range(model.neq):
+        if model.eq_type[i] != mujoco.mjtEq.mjEQ_JOINT or model.eq_obj2id[i] < 0:
+            continue
+        j1, j2 = int(model.eq_obj1id[i]), int(model.eq_obj2id[i])
+        a1, a2 = int(model.jnt_qposadr[j1]), int(model.jnt_qposadr[j2])
+        out.append(Coupling(a1, a2, float(model.qpos0[a1]), float(model.qpos0[a2]),
+                            tuple(float(v) for v in model.eq_data[i, :5])))  # type: ignore[arg-type]
+    return out
+
+
+def set_coordinates(model: mujoco.MjModel, data: mujoco.MjData, values: Mapping[str, float],
+                    velocities: Mapping[str, float] | None = None) -> None:
+    """Set joint positions (and optionally velocities) by OpenSim coordinate name, then make every coupled
+    slide consistent with its coordinate, and run ``mj_forward``'s position stage (``mj_fwdPosition``).
+    """
+    for name, v in values.items():
+        data.qpos[model.joint(name).qposadr[0]] = v
+    if velocities:
+        for name, v in velocities.items():
+            data.qvel[model.joint(name).dofadr[0]] = v
+    apply_couplings(model, data)
+    mujoco.mj_fwdPosition(model, data)
+
+
+def apply_couplings(model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    """Set every coupled slide's position and velocity from its driving coordinate (in place)."""
+    for c in couplings(model):
+        q = float(data.qpos[c.coord_qadr])
+        data.qpos[c.slide_qadr] = c.value(q)
+        # qpos and qvel addresses coincide for hinge and slide joints only through the dof map:
+        sd = _dof_of_qpos(model, c.slide_qadr)
+        cd = _dof_of_qpos(model, c.coord_qadr)
+        data.qvel[sd] = c.slope(q) * data.qvel[cd]
+
+
+def _dof_of_qpos(model: mujoco.MjModel, qadr: int) -> int:
+    j = int(np.nonzero(model.jnt_qposadr == qadr)[0][0])
+    return int(model.jnt_dofadr[j])
+
+
+def mtu_length_and_moment_arm(model: mujoco.MjModel, data: mujoco.MjData, tendon: str,
+                              coordinate: str, step: float = 1e-6) -> tuple[float, float]:
+    """Musculotendon length (m) of ``tendon`` and its moment arm about ``coordinate`` at the current
+    qpos, with OpenSim's sign: ``moment_arm = -dL/dq``. The derivative is the total one through all
+    couplings (central difference of step ``step``); ``data`` is left at the original configuration.
+    """
+    t = model.tendon(tendon).id
+    cq = int(model.joint(coordinate).qposadr[0])
+    q = float(data.qpos[cq])
+    out = []
+    for v in (q + step, q - step, q):
+        data.qpos[cq] = v
+        apply_couplings(model, data)
+        mujoco.mj_fwdPosition(model, data)
+        out.append(float(data.ten_length[t]))
+    return out[2], -(out[0] - out[1]) / (2 * step)
