@@ -18,7 +18,7 @@
   </asset>
 
   <worldbody>
-    <geom name="platform" size="20 20 0.1" quat="0.707107 -0.707107 0 0" type="plane" contype="0" friction="0.8" material="grid"/>
+    <geom name="platform" size="20 20 0.1" quat="0.707107 -0.707107 0 0" type="plane" contype="0" friction="0.8" solref="0.01" material="grid"/>
     <camera name="side" pos="0.3 1 3.2" mode="trackcom"/>
     <camera name="front" quat="0.707107 0 0.707107 0" pos="3.2 1 0" mode="trackcom"/>
     <light name="sun" pos="0 6 4" dir="0 -0.857493 -0.514496" diffuse="0.8 0.8 0.8"/>
@@ -78,15 +78,15 @@
             <body name="calcn_r" pos="-0.04877 -0.04195 0.00792">
               <inertial pos="0.1 0.03 0" quat="0 0.707107 0 0.707107" mass="1.25" diaginertia="0.0041 0.0039 0.0014"/>
               <geom name="calcn_r_vis" size="0.09 0.015 0.04" pos="0.09 0 0" type="box" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
-              <geom name="r_heel" size="0.05" pos="0.03 0.02 0" conaffinity="0" friction="0.8" mass="0" material="contact"/>
+              <geom name="r_heel" size="0.05" pos="0.03 0.02 0" conaffinity="0" friction="0.8" solref="0.01" mass="0" material="contact"/>
               <site name="med_gas_r-P3" size="0.004" pos="0 0.031 -0.0053" group="3"/>
               <site name="soleus_r-P2" size="0.004" pos="0 0.031 -0.0053" group="3"/>
               <site name="tib_ant_r-P3" size="0.004" pos="0.1166 0.0178 -0.0305" group="3"/>
               <body name="toes_r" pos="0.1788 -0.002 0.00108">
                 <inertial pos="0.0346 0.006 -0.0175" quat="0.707107 0 0 0.707107" mass="0.2166" diaginertia="0.0002 0.0001 0.0001"/>
                 <geom name="toes_r_vis" size="0.025 0.01 0.04" pos="0.03 -0.005 0" type="box" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
-                <geom name="r_toe1" size="0.025" pos="0.02 -0.005 -0.026" conaffinity="0" friction="0.8" mass="0" material="contact"/>
-                <geom name="r_toe2" size="0.025" pos="0.02 -0.005 0.026" conaffinity="0" friction="0.8" mass="0" material="contact"/>
+                <geom name="r_toe1" size="0.025" pos="0.02 -0.005 -0.026" conaffinity="0" friction="0.8" solref="0.01" mass="0" material="contact"/>
+                <geom name="r_toe2" size="0.025" pos="0.02 -0.005 0.026" conaffinity="0" friction="0.8" solref="0.01" mass="0" material="contact"/>
               </body>
             </body>
           </body>
@@ -146,15 +146,15 @@
             <body name="calcn_l" pos="-0.04877 -0.04195 -0.00792">
               <inertial pos="0.1 0.03 0" quat="0 0.707107 0 0.707107" mass="1.25" diaginertia="0.0041 0.0039 0.0014"/>
               <geom name="calcn_l_vis" size="0.09 0.015 0.04" pos="0.09 0 0" type="box" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
-              <geom name="l_heel" size="0.05" pos="0.03 0.02 0" conaffinity="0" friction="0.8" mass="0" material="contact"/>
+              <geom name="l_heel" size="0.05" pos="0.03 0.02 0" conaffinity="0" friction="0.8" solref="0.01" mass="0" material="contact"/>
               <site name="med_gas_l-P3" size="0.004" pos="0 0.031 0.0053" group="3"/>
               <site name="soleus_l-P2" size="0.004" pos="0 0.031 0.0053" group="3"/>
               <site name="tib_ant_l-P3" size="0.004" pos="0.1166 0.0178 0.0305" group="3"/>
               <body name="toes_l" pos="0.1788 -0.002 -0.00108">
                 <inertial pos="0.0346 0.006 0.0175" quat="0.707107 0 0 0.707107" mass="0.2166" diaginertia="0.0002 0.0001 0.0001"/>
                 <geom name="toes_l_vis" size="0.025 0.01 0.04" pos="0.03 -0.005 0" type="box" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
-                <geom name="l_toe1" size="0.025" pos="0.02 -0.005 -0.026" conaffinity="0" friction="0.8" mass="0" material="contact"/>
-                <geom name="l_toe2" size="0.025" pos="0.02 -0.005 0.026" conaffinity="0" friction="0.8" mass="0" material="contact"/>
+                <geom name="l_toe1" size="0.025" pos="0.02 -0.005 -0.026" conaffinity="0" friction="0.8" solref="0.01" mass="0" material="contact"/>
+                <geom name="l_toe2" size="0.025" pos="0.02 -0.005 0.026" conaffinity="0" friction="0.8" solref="0.01" mass="0" material="contact"/>
               </body>
             </body>
           </body>

@@ -68,7 +68,7 @@ class BuildOptions:
     timestep: float = 0.005
     integrator: str = "implicitfast"
     solver_iterations: int = 50
-    contact_solref: tuple[float, float] = (0.02, 1.0)
+    contact_solref: tuple[float, float] = (0.01, 1.0)
     contact_solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     coupling_solref: tuple[float, float] = (0.01, 1.0)
     coupling_solimp: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)

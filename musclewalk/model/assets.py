@@ -1,0 +1,38 @@
+"""Locations of the committed model files and a loader for them."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import mujoco
+
+#: ``assets/musculoskeletal`` in the source tree (override with ``MUSCLEWALK_ASSETS``).
+ASSETS_DIR = Path(os.environ.get("MUSCLEWALK_ASSETS", Path(__file__).resolve().parents[2] / "assets"))
+MUSCULOSKELETAL_DIR = ASSETS_DIR / "musculoskeletal"
+SOURCE_DIR = MUSCULOSKELETAL_DIR / "source"
+
+#: model name -> (committed MJCF, OpenSim source it is built from)
+MODELS: dict[str, tuple[Path, Path]] = {
+    "gait14dof22musc": (MUSCULOSKELETAL_DIR / "gait14dof22musc.xml",
+                        SOURCE_DIR / "gait14dof22musc_20170320.osim"),
+    "gait14dof22musc_planar": (MUSCULOSKELETAL_DIR / "gait14dof22musc_planar.xml",
+                               SOURCE_DIR / "gait14dof22musc_planar_20170320.osim"),
+}
+
+
+def model_path(name: str = "gait14dof22musc") -> Path:
+    """Path of a committed MJCF model by name (see :data:`MODELS`)."""
+    if name not in MODELS:
+        raise KeyError(f"unknown model {name!r}; known: {sorted(MODELS)}")
+    path = MODELS[name][0]
+    if not path.exists():
+        raise FileNotFoundError(f"{path} is missing; rebuild it with `musclewalk model build`")
+    return path
+
+
+def load_model(name_or_path: str | Path = "gait14dof22musc") -> mujoco.MjModel:
+    """Load a committed model by name, or any MJCF file by path."""
+    p = Path(name_or_path)
+    path = p if p.suffix == ".xml" else model_path(str(name_or_path))
+    return mujoco.MjModel.from_xml_path(str(path))
