@@ -8,7 +8,6 @@ function drives (m for a translation or a path-point location, rad for a rotatio
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -139,4 +138,4 @@ class SimmSpline:
         return np.asarray(val, dtype=float)
 
 
-Function = Union[Constant, LinearFunction, SimmSpline]
+Function = Constant | LinearFunction | SimmSpline

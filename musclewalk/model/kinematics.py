@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
@@ -96,3 +96,34 @@ def mtu_length_and_moment_arm(model: mujoco.MjModel, data: mujoco.MjData, tendon
         mujoco.mj_fwdPosition(model, data)
         out.append(float(data.ten_length[t]))
     return out[2], -(out[0] - out[1]) / (2 * step)
+
+
+def opensim_coordinates(model: mujoco.MjModel) -> list[str]:
+    """The OpenSim coordinate names of a built model, in file order, locked ones included."""
+    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, "opensim_coordinates")
+    if i < 0:
+        raise KeyError("model has no 'opensim_coordinates' text: was it built by musclewalk?")
+    adr, size = int(model.text_adr[i]), int(model.text_size[i])
+    return bytes(model.text_data[adr : adr + size - 1]).decode().split(",")
+
+
+def coordinate_reader(model: mujoco.MjModel) -> tuple[list[str], NDArray[np.intp], FloatArray]:
+    """(names, qpos address or -1 per coordinate, locked values) for vectorised read-outs:
+    ``values = np.where(adr >= 0, qpos[adr], locked)``."""
+    names = opensim_coordinates(model)
+    adr = np.full(len(names), -1, dtype=np.intp)
+    locked = np.zeros(len(names))
+    for k, n in enumerate(names):
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)
+        if j >= 0:
+            adr[k] = model.jnt_qposadr[j]
+        else:
+            locked[k] = float(model.numeric(f"locked_{n}").data[0])
+    return names, adr, locked
+
+
+def coordinate_values(model: mujoco.MjModel, qpos: ArrayLike) -> FloatArray:
+    """OpenSim coordinate values (rad / m), shape (..., n_coordinates), from qpos of shape (..., nq)."""
+    _, adr, locked = coordinate_reader(model)
+    q = np.asarray(qpos, dtype=float)
+    return np.where(adr >= 0, q[..., np.maximum(adr, 0)], locked)

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from musclewalk.model.assets import MODELS
-from musclewalk.model.mjcf_build import build_xml, euler_xyz_body_fixed_quat, fit_coupling
 from musclewalk.model.functions import SimmSpline
+from musclewalk.model.mjcf_build import build_xml, euler_xyz_body_fixed_quat, fit_coupling
 
 MUSCLES = ["abd", "add", "hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc",
            "soleus", "tib_ant"]

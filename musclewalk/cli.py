@@ -1,0 +1,122 @@
+"""The ``musclewalk`` command line: a thin layer over the package."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+from collections.abc import Sequence
+
+if "DISPLAY" not in os.environ:  # offscreen rendering on a headless machine; must precede importing mujoco
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+
+def _add_config_args(p: argparse.ArgumentParser, cls: type) -> None:
+    """Expose a config dataclass's fields as ``--name`` options (defaults from the dataclass)."""
+    for f in dataclasses.fields(cls):
+        p.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, type=type(f.default), default=f.default,
+                       help=f"(default: {f.default})")
+
+
+def _cmd_model_build(a: argparse.Namespace) -> int:
+    from musclewalk.model.mjcf_build import write_xml
+
+    print(write_xml(a.osim, a.out))
+    return 0
+
+
+def _cmd_model_info(a: argparse.Namespace) -> int:
+    from musclewalk.model.assets import load_model
+    from musclewalk.model.info import describe
+
+    print(describe(load_model(a.model)))
+    return 0
+
+
+def _cmd_model_render(a: argparse.Namespace) -> int:
+    import mujoco
+
+    from musclewalk.model.assets import load_model
+    from musclewalk.model.render import RenderingUnavailable, render_png
+    from musclewalk.model.simulate import standing_state
+
+    model = load_model(a.model)
+    data = mujoco.MjData(model)
+    standing_state(model, data)
+    try:
+        print(render_png(model, data, a.out, camera=a.camera))
+    except RenderingUnavailable as exc:
+        print(f"musclewalk model render: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _cmd_demo(a: argparse.Namespace) -> int:
+    from musclewalk.demo import DemoConfig, run_demo
+
+    cfg = DemoConfig(**{f.name: getattr(a, f.name) for f in dataclasses.fields(DemoConfig)})
+    report = run_demo(cfg)
+    print(report.read_text())
+    print(f"report written to {report}")
+    return 0
+
+
+def _cmd_motion_info(a: argparse.Namespace) -> int:
+    from musclewalk.motion.mot import read_mot
+
+    t = read_mot(a.file)
+    time = t.data[:, 0]
+    print(f"{a.file}: {t.name!r}, {t.data.shape[0]} rows x {len(t.columns)} columns, "
+          f"t = {time[0]:.3f}..{time[-1]:.3f} s, inDegrees={t.in_degrees}")
+    for j, c in enumerate(t.columns[1:], start=1):
+        print(f"  {c:24s} {t.data[:, j].min():10.4f} .. {t.data[:, j].max():10.4f}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from musclewalk import __version__
+    from musclewalk.demo import DemoConfig
+
+    p = argparse.ArgumentParser(prog="musclewalk", description=__doc__)
+    p.add_argument("--version", action="version", version=f"musclewalk {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    model = sub.add_parser("model", help="OpenSim import, MJCF build, model read-outs")
+    msub = model.add_subparsers(dest="model_command", required=True)
+    b = msub.add_parser("build", help="build an MJCF model from an .osim file")
+    b.add_argument("--osim", required=True, help="OpenSim model file (.osim, 3.x layout)")
+    b.add_argument("--out", required=True, help="MJCF file to write")
+    b.set_defaults(func=_cmd_model_build)
+    i = msub.add_parser("info", help="print bodies, coordinates and muscles")
+    i.add_argument("--model", default="gait14dof22musc", help="model name or MJCF path")
+    i.set_defaults(func=_cmd_model_info)
+    r = msub.add_parser("render", help="render the standing model to PNG (MUJOCO_GL=egl or osmesa)")
+    r.add_argument("--model", default="gait14dof22musc", help="model name or MJCF path")
+    r.add_argument("--out", default="model.png")
+    r.add_argument("--camera", default="side", choices=["side", "front"])
+    r.set_defaults(func=_cmd_model_render)
+
+    d = sub.add_parser("demo", help="small end-to-end run on the embedded model and data")
+    _add_config_args(d, DemoConfig)
+    d.set_defaults(func=_cmd_demo)
+
+    motion = sub.add_parser("motion", help="reference-motion files")
+    mo = motion.add_subparsers(dest="motion_command", required=True)
+    mi = mo.add_parser("info", help="summarise an OpenSim .mot/.sto file")
+    mi.add_argument("file")
+    mi.set_defaults(func=_cmd_motion_info)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ValueError, FileNotFoundError, KeyError) as exc:
+        print(f"musclewalk: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
