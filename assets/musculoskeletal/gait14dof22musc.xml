@@ -53,6 +53,7 @@
         <inertial pos="0 -0.17 0" quat="0.5 0.5 -0.5 0.5" mass="9.3014" diaginertia="0.1412 0.1339 0.0351"/>
         <joint name="hip_flexion_r"/>
         <joint name="hip_adduction_r" axis="1 0 0"/>
+        <geom name="femur_r_vis0" size="0.02 0.197923" pos="-0.00224993 -0.19791 0" quat="0.707107 -0.707061 0.00803817 0" type="capsule" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
         <site name="glut_med2_r-P2" size="0.004" pos="-0.0258 -0.0058 0.0527" group="3"/>
         <site name="add_mag1_r-P2" size="0.004" pos="-0.0045 -0.1211 0.0339" group="3"/>
         <site name="bifemsh_r-P1" size="0.004" pos="0.005 -0.2111 0.0234" group="3"/>
@@ -122,6 +123,7 @@
         <inertial pos="0 -0.17 0" quat="0.5 0.5 -0.5 0.5" mass="9.3014" diaginertia="0.1412 0.1339 0.0351"/>
         <joint name="hip_flexion_l"/>
         <joint name="hip_adduction_l" axis="-1 0 0"/>
+        <geom name="femur_l_vis0" size="0.02 0.197923" pos="-0.00224993 -0.19791 0" quat="0.707107 -0.707061 0.00803817 0" type="capsule" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
         <site name="glut_med2_l-P2" size="0.004" pos="-0.0258 -0.0058 -0.0527" group="3"/>
         <site name="add_mag1_l-P2" size="0.004" pos="-0.0045 -0.1211 -0.0339" group="3"/>
         <site name="bifemsh_l-P1" size="0.004" pos="0.005 -0.2111 -0.0234" group="3"/>

@@ -315,8 +315,8 @@ class _Builder:
     # -- visuals ------------------------------------------------------------------------------------------
     def visuals(self) -> None:
         children: dict[str, list[FloatArray]] = {}
-        for j in self.m.joints:
-            children.setdefault(j.parent_body, []).append(np.asarray(j.location_in_parent, dtype=float))
+        for j in self.m.joints:  # the built child position includes constant and coupled offsets
+            children.setdefault(j.parent_body, []).append(np.asarray(self.bodies[j.child_body].pos, dtype=float))
         for b in self.m.bodies:
             body = self.bodies[b.name]
             ends = children.get(b.name, [])
