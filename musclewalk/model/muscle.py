@@ -191,12 +191,12 @@ def fit_mujoco_muscle(muscle: Muscle, fit_range: tuple[float, float] = FIT_RANGE
         return np.concatenate([a + b - fa - fp, 0.3 * (a - fa), 0.3 * (b - fp)])
 
     p_start = 1.0 + 0.5 * muscle.FmaxMuscleStrain
-    sol = least_squares(res, x0=[0.0, 1.0, 0.0, 2.0, 1.0, 0.0, 1.0, 2 * p_start - 1.0, 1.0],
-                        bounds=([-1.0, 0.3, -2.0, 1.05, 0.3, -1.0, 0.2, 1.05, 0.01],
-                                [1.0, 3.0, 0.95, 4.0, 1.5, 1.0, 5.0, 6.0, 20.0]))
+    #          c0,   c1,  lmin, lmax,  f,    d0,   d1, plmax, fpmax
+    bounds = ([-1.0, 0.3, -2.0, 1.05, 0.3, -1.0, 0.2, 1.05, 0.01],
+              [1.0, 3.0, 0.95, 4.0, 1.5, 1.0, 5.0, 6.0, 20.0])
+    sol = least_squares(res, x0=[0.0, 1.0, 0.0, 2.0, 1.0, 0.0, 1.0, 2 * p_start - 1.0, 1.0], bounds=bounds)
     # refine towards the worst-case error with an L4 objective started from the least-squares fit
-    sol = least_squares(lambda p: np.abs(res(p)) ** 2, x0=sol.x, bounds=sol.active_mask * 0 + (
-        [-1.0, 0.3, -2.0, 1.05, 0.3, -1.0, 0.2, 1.05, 0.01], [1.0, 3.0, 0.95, 4.0, 1.5, 1.0, 5.0, 6.0, 20.0]))
+    sol = least_squares(lambda p: np.abs(res(p)) ** 2, x0=sol.x, bounds=bounds)
     pa = sol.x[:5]
     pp = sol.x[5:]
     act_fit, pas_fit = curves(sol.x)
