@@ -6,6 +6,8 @@ import math
 
 import mujoco
 
+from musclewalk.model.kinematics import opensim_coordinates
+
 
 def describe(model: mujoco.MjModel) -> str:
     """Bodies, free coordinates, locked coordinates, muscles with their parameters, as text."""
@@ -17,7 +19,7 @@ def describe(model: mujoco.MjModel) -> str:
         b = model.body(i)
         if b.mass[0] > 1e-3:
             lines.append(f"  {b.name:12s} {b.mass[0]:8.4f} kg  parent {model.body(b.parentid[0]).name}")
-    coords = [n for n in _text(model, "opensim_coordinates").split(",") if n]
+    coords = opensim_coordinates(model)
     free = [c for c in coords if _has_joint(model, c)]
     lines.append(f"coordinates: {len(coords)} ({len(free)} free)")
     for c in coords:
@@ -37,14 +39,6 @@ def describe(model: mujoco.MjModel) -> str:
     lines.append(f"equality couplings: {model.neq}, tendons: {model.ntendon} "
                  f"({model.nu} muscle paths, {model.ntendon - model.nu} joint-limit springs)")
     return "\n".join(lines)
-
-
-def _text(model: mujoco.MjModel, name: str) -> str:
-    i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TEXT, name)
-    if i < 0:
-        return ""
-    adr, size = int(model.text_adr[i]), int(model.text_size[i])
-    return bytes(model.text_data[adr:adr + size - 1]).decode()
 
 
 def _has_joint(model: mujoco.MjModel, name: str) -> bool:
