@@ -161,7 +161,6 @@ class _Coupling:
     slide: str
     coordinate: str
     polycoef: FloatArray
-    max_error: float
 
 
 # -------------------------------------------------------------------------------------------- builder
@@ -293,8 +292,8 @@ class _Builder:
             q0 = 0.0 if driver.motion_type == "rotational" else driver.default_value
             offset += axis * float(ax.function(q0))
             name = f"{coord.name}_{ax.name}"
-            poly, err = fit_coupling(ax.function, q0, *driver.range, degree=self.o.coupling_degree)
-            self.couplings.append(_Coupling(name, coord.name, poly, err))
+            poly, _ = fit_coupling(ax.function, q0, *driver.range, degree=self.o.coupling_degree)
+            self.couplings.append(_Coupling(name, coord.name, poly))
             slides.append((name, axis, 0.0))
         body.pos = _sigv(pos + _quat_rotate(q_f, offset))
         for name, axis, ref in slides:
@@ -382,8 +381,17 @@ class _Builder:
         c = self.coords[p.coordinate]
         return "always" if p.range[0] <= c.default_value <= p.range[1] else "never"
 
+    def _massless_body(self, parent: str, name: str, pos: list[float]) -> mujoco.MjsBody:
+        """A (nearly) massless child body that carries a moving site; registered under ``name``."""
+        body = self.bodies[parent].add_body(name=name, pos=pos)
+        self.bodies[name] = body
+        body.mass = self.o.mover_mass
+        body.ipos = [0.0, 0.0, 0.0]  # the XML writer drops an inertial whose pos was never set
+        body.inertia = [self.o.mover_mass * 1e-4] * 3
+        body.explicitinertial = True
+        return body
+
     def _mover(self, p: MovingPathPoint) -> str:
-        parent = self.bodies[p.body]
         loc = []
         slides = []
         for i, (cname, fn) in enumerate(((p.x_coordinate, p.x_location), (p.y_coordinate, p.y_location),
@@ -396,35 +404,25 @@ class _Builder:
             loc.append(float(fn(q0)))
             if not _is_constant_over(fn, *c.range):
                 slides.append(("xyz"[i], i, cname, fn, q0))
-        body = parent.add_body(name=p.name, pos=_sigv(loc))
-        self.bodies[p.name] = body
-        body.mass = self.o.mover_mass
-        body.ipos = [0.0, 0.0, 0.0]  # the XML writer drops an inertial whose pos was never set
-        body.inertia = [self.o.mover_mass * 1e-4] * 3
-        body.explicitinertial = True
+        body = self._massless_body(p.body, p.name, _sigv(loc))
         for ax, i, cname, fn, q0 in slides:
             c = self.coords[cname]
             name = f"{p.name}_{ax}"
             axis = [0.0, 0.0, 0.0]
             axis[i] = 1.0
             body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, armature=self.o.mover_armature)
-            poly, err = fit_coupling(fn, q0, *c.range, degree=self.o.coupling_degree)
-            self.couplings.append(_Coupling(name, cname, poly, err))
+            poly, _ = fit_coupling(fn, q0, *c.range, degree=self.o.coupling_degree)
+            self.couplings.append(_Coupling(name, cname, poly))
         return p.name
 
     def _retractor(self, p: ConditionalPathPoint, prev: str, nxt: str) -> None:
-        body = self.bodies[p.body].add_body(name=p.name, pos=list(p.location))
-        self.bodies[p.name] = body
-        body.mass = self.o.mover_mass
-        body.ipos = [0.0, 0.0, 0.0]
-        body.inertia = [self.o.mover_mass * 1e-4] * 3
-        body.explicitinertial = True
+        body = self._massless_body(p.body, p.name, list(p.location))
         body.add_site(name=p.name, size=[0.004, 0, 0], group=3)
         # one slide; its direction and the coupling are fitted in fit_retractors()
         name = f"{p.name}_retract"
         body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0],
                        armature=self.o.mover_armature)
-        self.couplings.append(_Coupling(name, p.coordinate, np.zeros(5), 0.0))
+        self.couplings.append(_Coupling(name, p.coordinate, np.zeros(5)))
         self.retractors.append((p, prev, nxt))
 
     def muscles(self) -> None:
