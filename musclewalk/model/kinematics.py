@@ -18,10 +18,12 @@ FloatArray = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Coupling:
-    """A joint equality ``slide - slide_ref = poly(coord - coord_ref)`` (qpos addresses and polynomial)."""
+    """A joint equality ``slide - slide_ref = poly(coord - coord_ref)`` (qpos and dof addresses, polynomial)."""
 
     slide_qadr: int
     coord_qadr: int
+    slide_dof: int
+    coord_dof: int
     slide_ref: float
     coord_ref: float
     polycoef: tuple[float, float, float, float, float]
@@ -45,7 +47,8 @@ def couplings(model: mujoco.MjModel) -> list[Coupling]:
             continue
         j1, j2 = int(model.eq_obj1id[i]), int(model.eq_obj2id[i])
         a1, a2 = int(model.jnt_qposadr[j1]), int(model.jnt_qposadr[j2])
-        out.append(Coupling(a1, a2, float(model.qpos0[a1]), float(model.qpos0[a2]),
+        out.append(Coupling(a1, a2, int(model.jnt_dofadr[j1]), int(model.jnt_dofadr[j2]),
+                            float(model.qpos0[a1]), float(model.qpos0[a2]),
                             tuple(float(v) for v in model.eq_data[i, :5])))  # type: ignore[arg-type]
     return out
 
@@ -69,15 +72,7 @@ def apply_couplings(model: mujoco.MjModel, data: mujoco.MjData) -> None:
     for c in couplings(model):
         q = float(data.qpos[c.coord_qadr])
         data.qpos[c.slide_qadr] = c.value(q)
-        # qpos and qvel addresses coincide for hinge and slide joints only through the dof map:
-        sd = _dof_of_qpos(model, c.slide_qadr)
-        cd = _dof_of_qpos(model, c.coord_qadr)
-        data.qvel[sd] = c.slope(q) * data.qvel[cd]
-
-
-def _dof_of_qpos(model: mujoco.MjModel, qadr: int) -> int:
-    j = int(np.nonzero(model.jnt_qposadr == qadr)[0][0])
-    return int(model.jnt_dofadr[j])
+        data.qvel[c.slide_dof] = c.slope(q) * data.qvel[c.coord_dof]
 
 
 def mtu_length_and_moment_arm(model: mujoco.MjModel, data: mujoco.MjData, tendon: str,
