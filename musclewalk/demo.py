@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from musclewalk import __version__
-from musclewalk.model.assets import MODELS
+from musclewalk.model.assets import MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.mjcf_build import build_xml
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
@@ -61,8 +61,8 @@ def run_demo(cfg: DemoConfig) -> Path:
     q = coordinate_values(model, np.asarray(log.qpos))
     write_mot(out / "standing.mot", table_from_rollout(np.asarray(log.time), names, q, name="standing"))
 
-    ref_rows = list(csv.DictReader(open(Path(__file__).resolve().parents[1] / "tests" / "data" /
-                                        "gait14dof22musc_passive_drop.csv")))
+    with open(PASSIVE_DROP_CSV) as f:
+        ref_rows = list(csv.DictReader(f))
     ref = {round(float(r["time"]), 2): float(r["pelvis_height_m"]) for r in ref_rows}
     ours = {round(t, 2): h for t, h in zip(log.time, log.pelvis_height)}
     drop_rows = [(t, ref[t], ours[t]) for t in (0.1, 0.2, 0.3, 0.4, 0.5) if t in ours and t in ref]

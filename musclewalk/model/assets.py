@@ -11,6 +11,8 @@ import mujoco
 ASSETS_DIR = Path(os.environ.get("MUSCLEWALK_ASSETS", Path(__file__).resolve().parents[2] / "assets"))
 MUSCULOSKELETAL_DIR = ASSETS_DIR / "musculoskeletal"
 SOURCE_DIR = MUSCULOSKELETAL_DIR / "source"
+#: OpenSim 4.6 passive drop of gait14dof22musc from its default pose (used by the demo and the tests)
+PASSIVE_DROP_CSV = MUSCULOSKELETAL_DIR / "opensim_reference" / "gait14dof22musc_passive_drop.csv"
 
 #: model name -> (committed MJCF, OpenSim source it is built from)
 MODELS: dict[str, tuple[Path, Path]] = {

@@ -29,13 +29,13 @@ def test_ten_seconds_standing_from_default_pose(which, request):
 
 
 def test_passive_drop_follows_opensim_for_the_first_half_second(model3d):
-    """OpenSim 4.6 passive drop from the default pose (tests/data/gait14dof22musc_passive_drop.csv):
+    """OpenSim 4.6 passive drop from the default pose (assets/musculoskeletal/opensim_reference/):
     the unexcited model stays up for ~0.5 s while the pelvis tilts, then folds."""
     import csv
 
-    from .conftest import DATA
+    from musclewalk.model.assets import PASSIVE_DROP_CSV
 
-    ref = {round(float(r["time"]), 2): r for r in csv.DictReader(open(DATA / "gait14dof22musc_passive_drop.csv"))}
+    ref = {round(float(r["time"]), 2): r for r in csv.DictReader(open(PASSIVE_DROP_CSV))}
     d = mujoco.MjData(model3d)
     standing_state(model3d, d)
     log = simulate(model3d, d, constant_excitation(model3d.nu, 0.05), 1.0)
