@@ -65,12 +65,27 @@ def _cmd_demo(a: argparse.Namespace) -> int:
 def _cmd_motion_info(a: argparse.Namespace) -> int:
     from musclewalk.motion.mot import read_mot
 
-    t = read_mot(a.file)
+    if a.file.lower().endswith(".amc"):  # ASF/AMC motion capture, retargeted to gait14dof22musc
+        from musclewalk.motion.asf_amc import amc_to_table
+
+        if not a.asf:
+            raise ValueError(f"{a.file}: an .amc motion needs its skeleton: --asf FILE.asf")
+        t = amc_to_table(a.file, a.asf, fps=a.fps)
+    else:
+        t = read_mot(a.file)
     time = t.data[:, 0]
     print(f"{a.file}: {t.name!r}, {t.data.shape[0]} rows x {len(t.columns)} columns, "
           f"t = {time[0]:.3f}..{time[-1]:.3f} s, inDegrees={t.in_degrees}")
     for j, c in enumerate(t.columns[1:], start=1):
         print(f"  {c:24s} {t.data[:, j].min():10.4f} .. {t.data[:, j].max():10.4f}")
+    return 0
+
+
+def _cmd_motion_convert(a: argparse.Namespace) -> int:
+    from musclewalk.motion.asf_amc import convert_amc
+
+    t = convert_amc(a.file, a.asf, a.out, fps=a.fps)
+    print(f"wrote {a.out} ({t.n_rows} rows, {len(t.columns)} columns, {a.fps:g} Hz)")
     return 0
 
 
@@ -106,6 +121,15 @@ def build_parser() -> argparse.ArgumentParser:
     mi = mo.add_parser("info", help="summarise an OpenSim .mot/.sto file")
     mi.add_argument("file")
     mi.set_defaults(func=_cmd_motion_info)
+    # ASF/AMC motion capture (musclewalk.motion.asf_amc)
+    mi.add_argument("--asf", help="skeleton for an .amc FILE (retargeted to gait14dof22musc)")
+    mi.add_argument("--fps", type=float, default=120.0, help="frame rate of an .amc FILE in Hz (CMU: 120)")
+    mc = mo.add_parser("convert", help="retarget an ASF/AMC motion to a gait14dof22musc .mot file")
+    mc.add_argument("file", help="motion (.amc)")
+    mc.add_argument("--asf", required=True, help="its skeleton (.asf)")
+    mc.add_argument("--out", required=True, help=".mot file to write")
+    mc.add_argument("--fps", type=float, default=120.0, help="frame rate in Hz (default 120, the CMU rate)")
+    mc.set_defaults(func=_cmd_motion_convert)
     return p
 
 

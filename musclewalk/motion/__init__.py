@@ -5,10 +5,21 @@
   (``python -m musclewalk.motion.convert`` regenerates ``imitation_data/``).
 * :mod:`musclewalk.motion.reference`: :class:`ReferenceMotion`, gait-cycle segmentation and a periodic mean
   cycle sampled by phase.
+* :mod:`musclewalk.motion.asf_amc`: Acclaim ASF/AMC motion capture (CMU database): reader, forward kinematics
+  and retargeting to the gait14dof22musc coordinates.
 """
 
 from typing import Any
 
+from musclewalk.motion.asf_amc import (
+    AcclaimFileError,
+    amc_to_reference,
+    amc_to_table,
+    forward_kinematics,
+    read_amc,
+    read_asf,
+    retarget_gait14dof22musc,
+)
 from musclewalk.motion.data import GAIT14DOF22MUSC_COORDINATES, imitation_data_dir
 from musclewalk.motion.mot import (
     MotionFileError,
@@ -31,17 +42,24 @@ from musclewalk.motion.reference import (
 
 __all__ = [
     "GAIT14DOF22MUSC_COORDINATES",
+    "AcclaimFileError",
     "GaitCycle",
     "MotionFileError",
     "MotionTable",
     "ReferenceMotion",
+    "amc_to_reference",
+    "amc_to_table",
     "detect_heel_strikes",
+    "forward_kinematics",
     "imitation_data_dir",
     "is_rotational",
     "load_default",
     "load_treadmill",
     "mirror_coordinates",
+    "read_amc",
+    "read_asf",
     "read_mot",
+    "retarget_gait14dof22musc",
     "table_from_rollout",
     "to_degrees",
     "to_gait14dof22musc",
