@@ -56,6 +56,12 @@ from musclewalk.model.osim import (
 
 FloatArray = NDArray[np.float64]
 
+#: OpenSim muscle parameters stored per muscle as ``<numeric name="opensim_muscle_NAME">`` (N, m, m, rad,
+#: optimal fibre lengths per s), for read-outs of fibre length, velocity and force from the rigid tendon.
+MUSCLE_PARAMETERS = ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length",
+                     "pennation_angle_at_optimal", "max_contraction_velocity")
+MUSCLE_PARAMETERS_PREFIX = "opensim_muscle_"
+
 
 class BuildError(ValueError):
     """The OpenSim model uses a feature the MJCF builder cannot represent."""
@@ -487,6 +493,9 @@ class _Builder:
         s.add_text(name="opensim_coordinates", data=coords)
         for name, val in self.locked.items():
             s.add_numeric(name=f"locked_{name}", data=[val], size=1)
+        for mus in self.m.muscles:
+            s.add_numeric(name=f"{MUSCLE_PARAMETERS_PREFIX}{mus.name}", size=len(MUSCLE_PARAMETERS),
+                          data=_sigv([getattr(mus, f) for f in MUSCLE_PARAMETERS]))
 
     def scoring_range(self, name: str) -> tuple[float, float]:
         """Where conditional-point representations are scored (rad): the configured range of motion, else

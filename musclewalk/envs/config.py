@@ -1,0 +1,79 @@
+"""The walking task's one typed configuration: the single source of its defaults (and of the CLI's help)."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+#: Coordinates the imitation reward tracks (the study's): knees, hip flexion and adduction, ankles, pelvis
+#: rotation, tilt and list. Coordinates a model locks (the planar one) are left out automatically.
+IMITATION_COORDINATES: tuple[str, ...] = (
+    "knee_angle_r", "knee_angle_l", "hip_flexion_r", "hip_flexion_l", "hip_adduction_r", "hip_adduction_l",
+    "ankle_angle_r", "ankle_angle_l", "pelvis_rotation", "pelvis_tilt", "pelvis_list",
+)
+
+
+#: Default episode length (steps of ``control_dt``: 10 s). Truncation is gymnasium's ``TimeLimit``, which
+#: ``gymnasium.make(id, max_episode_steps=N)`` configures (make takes that keyword itself, so it is no
+#: :class:`WalkConfig` field).
+MAX_EPISODE_STEPS = 1000
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """Configuration of ``musclewalk/Walk3D-v0`` and ``musclewalk/Walk2D-v0`` (SI units, rad).
+
+    Every field can be passed to ``gymnasium.make(id, **fields)``.
+    """
+
+    model: str = field(default="gait14dof22musc", metadata={"help": "model name (assets) or MJCF path"})
+    reference: str = field(default="overground", metadata={
+        "help": "reference motion: 'overground', 'treadmill' or a .mot path in gait14dof22musc coordinates"})
+    control_dt: float = field(default=0.01, metadata={"help": "s an action is held (a multiple of the timestep)"})
+    min_pelvis_height: float = field(default=0.6, metadata={"help": "terminate when the pelvis origin is lower (m)"})
+    init: str = field(default="default", metadata={
+        "help": "'default': OpenSim default pose, feet on the ground; 'reference': reference at a random phase"})
+    reset_noise_scale: float = field(default=0.0, metadata={
+        "help": "uniform noise (+-, rad and rad/s) added to the free rotational coordinates at reset"})
+    absolute_positions: bool = field(default=False, metadata={
+        "help": "ground-frame horizontal positions instead of pelvis-relative ones"})
+    target_velocity: float | None = field(default=None, metadata={
+        "help": "target forward pelvis velocity (m/s); None: the reference's forward speed"})
+    imitation_coordinates: tuple[str, ...] = field(default=IMITATION_COORDINATES, metadata={
+        "help": "coordinates the imitation reward tracks"})
+    imitation_weight: float = 0.6
+    goal_weight: float = 0.4
+    effort_weight: float = 0.0
+    position_weight: float = 0.75
+    velocity_weight: float = 0.25
+    position_scale: float = 2.0
+    velocity_scale: float = 0.1
+    goal_scale: float = 8.0
+
+    def __post_init__(self) -> None:
+        if self.init not in ("default", "reference"):
+            raise ValueError(f"init must be 'default' or 'reference', got {self.init!r}")
+        if not (self.control_dt > 0 and math.isfinite(self.control_dt)):
+            raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
+        for f in ("imitation_weight", "goal_weight", "effort_weight", "position_weight", "velocity_weight",
+                  "position_scale", "velocity_scale", "goal_scale", "reset_noise_scale"):
+            v = getattr(self, f)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{f} must be finite and >= 0, got {v!r}")
+        object.__setattr__(self, "imitation_coordinates", tuple(self.imitation_coordinates))
+
+    @classmethod
+    def from_kwargs(cls, **kwargs: Any) -> WalkConfig:
+        """Build from keyword arguments, naming any unknown one."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(kwargs) - names)
+        if unknown:
+            raise TypeError(f"unknown WalkConfig field(s) {unknown}; valid: {sorted(names)}")
+        return cls(**kwargs)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["imitation_coordinates"] = list(self.imitation_coordinates)
+        return d

@@ -1,0 +1,286 @@
+"""Physics of the walking task: stepping and named, vectorised read-outs of a built gait14dof22musc model.
+
+Kept apart from the task (reward, episodes): :class:`WalkPhysics` knows the model and its state, nothing of the
+reference or the reward. It keeps ``data`` "forward-complete": after :meth:`WalkPhysics.reset` and after every
+:meth:`WalkPhysics.step`, the kinematic and velocity quantities (``xpos``, ``cvel``, tendon and actuator lengths
+and velocities, contacts) and the actuator forces belong to the current ``qpos``, ``qvel`` and ``act``. It does
+so without extra physics work by splitting each ``mj_step`` into ``mj_step1`` (position/velocity stages) and
+``mj_step2`` (forces, integration): the trailing ``mj_step1`` of one control step is the leading half of the
+next. Trajectories are bit-identical to plain ``mj_step``.
+
+Ground reaction forces are those of the last physics sub-step (constraint forces are solved in ``mj_step2``),
+read by MuJoCo ``contact`` sensors (net force of all contacts between a foot subtree and the ground, in the ground
+frame); their moments are taken about the current whole-body centre of mass, so they do not grow with the
+distance walked.
+
+Speed: the observation is one fancy-index gather from a zero-copy float64 view of ``mjData``'s buffer (all the
+arrays it reads live there), plus a handful of vectorised operations (Euler angles, fibre state, pelvis-relative
+positions); body linear velocities come from ``framelinvel`` sensors that :func:`instrument` adds.
+"""
+
+from __future__ import annotations
+
+import ctypes
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from musclewalk.envs.layout import BODIES, ObservationLayout, walk_layout
+from musclewalk.model.fiber import muscle_parameters
+from musclewalk.model.kinematics import apply_couplings, coordinate_reader
+from musclewalk.model.simulate import contact_geoms
+
+FloatArray = NDArray[np.float64]
+
+#: The warnings after which MuJoCo resets the state (a physics blow-up).
+#: contact-sensor data bits (mjtConDataField: found, force, torque, dist, pos, ...) and its net-force reduction
+_CONDATA_FORCE, _CONDATA_TORQUE, _CONDATA_POS = 1 << 1, 1 << 2, 1 << 4
+_REDUCE_NETFORCE = 3
+_BLOWUP_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                    mujoco.mjtWarning.mjWARN_BADQACC)
+
+
+def euler_xyz(R: FloatArray) -> FloatArray:
+    """Body-fixed (intrinsic) XYZ Euler angles of rotation matrices, as OpenSim's
+    ``convertRotationToBodyFixedXYZ``: ``R = Rx(a) @ Ry(b) @ Rz(c)``.
+
+    Args:
+        R: shape ``(..., 9)`` or ``(..., 3, 3)``, row-major rotation matrices (MuJoCo's ``xmat``).
+
+    Returns:
+        shape ``(..., 3)``: ``(a, b, c)`` in rad, ``b`` in [-pi/2, pi/2].
+    """
+    m = np.asarray(R, dtype=np.float64)
+    m = m.reshape(m.shape[:-2] + (9,)) if m.shape[-2:] == (3, 3) else m
+    a = np.arctan2(-m[..., 5], m[..., 8])
+    b = np.arcsin(np.clip(m[..., 2], -1.0, 1.0))
+    c = np.arctan2(-m[..., 1], m[..., 0])
+    return np.stack([a, b, c], axis=-1)
+
+
+def instrument(spec: mujoco.MjSpec, bodies: tuple[str, ...] = BODIES) -> mujoco.MjSpec:
+    """Add the sensors :class:`WalkPhysics` reads (in place; returns ``spec``): ``framelinvel`` of each observed
+    body's frame origin, ``subtreelinvel`` of the pelvis (the whole-body centre-of-mass velocity), and per foot a
+    ``contact`` sensor between the calcn subtree (calcn + toes) and the ground plane reporting the net force,
+    its torque and the force-weighted contact centroid (global frame; the force is the one on the ground)."""
+    ground = next(g.name for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE)
+    for side in ("r", "l"):
+        s = spec.add_sensor(name=f"musclewalk_grf_{side}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                            objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=f"calcn_{side}",
+                            reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=ground)
+        s.intprm[0] = _CONDATA_FORCE | _CONDATA_TORQUE | _CONDATA_POS
+        s.intprm[1] = _REDUCE_NETFORCE
+        s.intprm[2] = 1  # one slot: the net force
+    for b in bodies:
+        spec.add_sensor(name=f"musclewalk_linvel_{b}", type=mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+                        objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=b)
+    spec.add_sensor(name="musclewalk_com_vel", type=mujoco.mjtSensor.mjSENS_SUBTREELINVEL,
+                    objtype=mujoco.mjtObj.mjOBJ_BODY, objname="pelvis")
+    return spec
+
+
+class _Buffer:
+    """Zero-copy float64 view over the part of ``mjData``'s buffer that holds the named arrays, with flat
+    offsets per array, so that one fancy index gathers from all of them."""
+
+    def __init__(self, data: mujoco.MjData, names: tuple[str, ...]) -> None:
+        arrays = {n: getattr(data, n) for n in names}
+        addr = {n: a.ctypes.data for n, a in arrays.items()}
+        base = min(addr.values())
+        end = max(addr[n] + arrays[n].nbytes for n in names)
+        for n, a in arrays.items():
+            if a.dtype != np.float64 or not a.flags.c_contiguous or (addr[n] - base) % 8:
+                raise RuntimeError(f"mjData.{n} is not a contiguous float64 array in the data buffer")
+        self._keep = data  # the view borrows data's memory
+        self.flat = np.frombuffer((ctypes.c_char * (end - base)).from_address(base), dtype=np.float64)
+        self.offset = {n: (addr[n] - base) // 8 for n in names}
+        for n, a in arrays.items():  # the view must see the same memory
+            o = self.offset[n]
+            if a.size and not np.shares_memory(self.flat[o:o + a.size], a):
+                raise RuntimeError(f"mjData.{n} is not inside the data buffer")
+
+    def at(self, name: str, index: np.ndarray | list[int] | int) -> NDArray[np.intp]:
+        return self.offset[name] + np.asarray(index, dtype=np.intp)
+
+
+class WalkPhysics:
+    """A built gait14dof22musc-style model (instrumented by :func:`instrument`) and its state, with the task's
+    read-outs.
+
+    Args:
+        model: a model built by :mod:`musclewalk.model.mjcf_build` (3-D or planar) and passed through
+            :func:`instrument`.
+        bodies: the bodies of the observation (default :data:`~musclewalk.envs.layout.BODIES`).
+    """
+
+    _ARRAYS = ("qpos", "qvel", "act", "xpos", "xmat", "cvel", "subtree_com", "actuator_length",
+               "actuator_velocity", "actuator_force", "cfrc_ext", "sensordata")
+
+    def __init__(self, model: mujoco.MjModel, bodies: tuple[str, ...] = BODIES) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        m = model
+        self.muscles = tuple(m.actuator(i).name for i in range(m.nu))
+        self.muscle_parameters = muscle_parameters(m)
+        names, qadr, locked = coordinate_reader(m)
+        self.coordinates = tuple(names)
+        free = qadr >= 0
+        dof = np.array([m.joint(n).dofadr[0] if f else 0 for n, f in zip(names, free)], dtype=np.intp)
+        self.free_coordinates = tuple(n for n, f in zip(names, free) if f)
+        ids = np.array([m.body(b).id for b in bodies], dtype=np.intp)
+        self._pelvis = int(m.body("pelvis").id)
+        self._pelvis_ty_qadr = int(qadr[names.index("pelvis_ty")])
+        self._spheres = np.array([g for g in contact_geoms(m) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE])
+        self.layout: ObservationLayout = walk_layout(self.muscles, self.coordinates, bodies)
+        L = self.layout
+        buf = self._buf = _Buffer(self.data, self._ARRAYS)
+        xyz = np.arange(3)
+
+        def sensor(name: str) -> NDArray[np.intp]:
+            s = m.sensor(name)
+            return buf.at("sensordata", s.adr[0] + np.arange(s.dim[0]))
+
+        idx = np.zeros(L.size, dtype=np.intp)
+        idx[L["body_pos"].slice] = buf.at("xpos", (3 * ids[:, None] + xyz).ravel())
+        idx[L["body_vel"].slice] = np.concatenate([sensor(f"musclewalk_linvel_{b}") for b in bodies])
+        idx[L["body_vel_rot"].slice] = buf.at("cvel", (6 * ids[:, None] + xyz).ravel())
+        nu = m.nu
+        idx[L["muscle_activation"].slice] = buf.at("act", np.arange(nu))
+        idx[L["joint_pos"].slice] = buf.at("qpos", np.maximum(qadr, 0))
+        idx[L["joint_vel"].slice] = buf.at("qvel", dof)
+        idx[L["mass_center_pos"].slice] = buf.at("subtree_com", 3 * self._pelvis + xyz)
+        idx[L["mass_center_vel"].slice] = sensor("musclewalk_com_vel")
+        self._obs_idx = idx
+        # constants: locked coordinates and their zero speeds
+        jp, jv = L["joint_pos"], L["joint_vel"]
+        self._const_idx = np.concatenate([jp.start + np.flatnonzero(~free), jv.start + np.flatnonzero(~free)])
+        self._const_val = np.concatenate([locked[~free], np.zeros(int((~free).sum()))])
+        # Euler angles from xmat entries (5, n_bodies): R12, R22, R02, R01, R00
+        self._rot_idx = buf.at("xmat", 9 * ids[None, :] + np.array([5, 8, 2, 1, 0])[:, None])
+        self._rot = L["body_pos_rot"].slice
+        # fibre state from the musculotendon state (3, nu)
+        self._mtu_idx = np.stack([buf.at("actuator_length", np.arange(nu)), buf.at("actuator_velocity", np.arange(nu)),
+                                  buf.at("actuator_force", np.arange(nu))])
+        self._fiber = slice(L["muscle_fiber_force"].start, L["muscle_fiber_velocity"].stop)
+        mp = self.muscle_parameters
+        self._lts, self._width, self._eps = mp.tendon_slack_length, mp.fiber_width, 1e-6 * mp.optimal_fiber_length
+        # ground reaction: per foot the contact sensor's (force, torque, centroid), force on the ground; the
+        # moment about the COM is -(torque + (centroid - com) x force). Gathered pre-permuted (8, 2, 3):
+        # force, torque, centroid[P], com[P], force[Q], centroid[Q], com[Q], force[P] with P, Q the cyclic shifts.
+        P, Q = np.array([1, 2, 0]), np.array([2, 0, 1])
+        sens = [m.sensor(f"musclewalk_grf_{s}").adr[0] for s in "rl"]
+        com = buf.at("subtree_com", 3 * self._pelvis + np.arange(3))
+        rows = []
+        for part, perm in (("f", xyz), ("t", xyz), ("c", P), ("com", P), ("f", Q), ("c", Q), ("com", Q), ("f", P)):
+            off = {"f": 0, "t": 3, "c": 6}.get(part, 0)
+            rows.append([com[perm] if part == "com" else buf.at("sensordata", a + off + perm) for a in sens])
+        self._grf_idx = np.array(rows, dtype=np.intp)
+        g = L["foot_r_force"].start
+        self._grf_view = slice(g, g + 12)
+        # pelvis-relative horizontal positions: x and z of body_pos, mass_center_pos, pelvis_tx and pelvis_tz
+        rel_x = [L["body_pos"].start + 3 * k for k in range(len(bodies))] + [L["mass_center_pos"].start,
+                                                                            L.index("joint_pos", "pelvis_tx")]
+        rel_z = [L["body_pos"].start + 3 * k + 2 for k in range(len(bodies))] + [L["mass_center_pos"].start + 2,
+                                                                                L.index("joint_pos", "pelvis_tz")]
+        self._rel_idx = np.array(rel_x + rel_z, dtype=np.intp)
+        px, pz = buf.at("xpos", 3 * self._pelvis), buf.at("xpos", 3 * self._pelvis + 2)
+        self._rel_src = np.array([px] * len(rel_x) + [pz] * len(rel_z), dtype=np.intp)
+        self._coord_start = jp.start
+        self._blowups = 0
+
+    # -- state ---------------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def reset(self, qpos: FloatArray | None = None, qvel: FloatArray | None = None,
+              activation: float | FloatArray | None = None, clearance: float | None = 0.0) -> None:
+        """Reset to ``qpos``/``qvel`` (default: the model's default pose at rest), make the coupled slides
+        consistent, optionally lift or lower the pelvis so the lowest foot sphere is ``clearance`` (m) above the
+        ground (None: keep ``pelvis_ty``), set activations, and run ``mj_forward``."""
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        if qpos is not None:
+            d.qpos[:] = qpos
+        if qvel is not None:
+            d.qvel[:] = qvel
+        if activation is not None:
+            d.act[:] = activation
+        apply_couplings(m, d)
+        if clearance is not None:
+            mujoco.mj_kinematics(m, d)
+            lowest = float(np.min(d.geom_xpos[self._spheres, 1] - m.geom_size[self._spheres, 0]))
+            d.qpos[self._pelvis_ty_qadr] += clearance - lowest
+        mujoco.mj_forward(m, d)
+        self._blowups = self._blowup_count()
+
+    def step(self, ctrl: FloatArray, n_substeps: int) -> bool:
+        """Hold excitations ``ctrl`` (shape ``(nu,)``, in [0, 1]) for ``n_substeps`` physics steps.
+
+        Returns:
+            True if MuJoCo reported a blow-up (bad qpos / qvel / qacc; it then resets the state itself).
+        """
+        m, d = self.model, self.data
+        d.ctrl[:] = ctrl
+        mujoco.mj_step2(m, d)
+        for _ in range(n_substeps - 1):
+            mujoco.mj_step1(m, d)
+            mujoco.mj_step2(m, d)
+        mujoco.mj_step1(m, d)
+        mujoco.mj_fwdActuation(m, d)
+        n = self._blowup_count()
+        blew_up = n != self._blowups
+        self._blowups = n
+        return blew_up
+
+    def _blowup_count(self) -> int:
+        w = self.data.warning
+        return int(sum(w[k].number for k in _BLOWUP_WARNINGS))
+
+    # -- read-outs -------------------------------------------------------------------------------------
+    def coordinate_values(self) -> FloatArray:
+        """OpenSim coordinate values, shape ``(17,)``, rad / m (locked ones at their values)."""
+        return self.observation(absolute_positions=True)[self.layout["joint_pos"].slice]
+
+    def coordinate_speeds(self) -> FloatArray:
+        """OpenSim coordinate speeds, shape ``(17,)``, rad/s / m/s (0 for locked ones)."""
+        return self.observation()[self.layout["joint_vel"].slice]
+
+    def pelvis_height(self) -> float:
+        """Height of the pelvis origin above the ground (m)."""
+        return float(self.data.xpos[self._pelvis, 1])
+
+    def observation(self, absolute_positions: bool = False) -> FloatArray:
+        """The observation vector in :attr:`layout` order, shape ``(296,)``, float64 (units per block)."""
+        flat = self._buf.flat
+        obs = flat[self._obs_idx]
+        obs[self._const_idx] = self._const_val
+        r = flat[self._rot_idx]
+        e = obs[self._rot].reshape(-1, 3)
+        np.negative(r[0], out=r[0])
+        np.negative(r[3], out=r[3])
+        np.arctan2(r[0], r[1], out=e[:, 0])
+        np.arcsin(np.clip(r[2], -1.0, 1.0, out=r[2]), out=e[:, 1])
+        np.arctan2(r[3], r[4], out=e[:, 2])
+        mtu = flat[self._mtu_idx]
+        f = obs[self._fiber].reshape(3, -1)  # force, length, velocity
+        x = np.maximum(mtu[0] - self._lts, self._eps)
+        np.hypot(x, self._width, out=f[1])
+        x /= f[1]  # cos(pennation)
+        np.multiply(x, mtu[1], out=f[2])
+        np.divide(mtu[2], x, out=f[0])
+        np.negative(f[0], out=f[0])
+        g = flat[self._grf_idx]
+        out = obs[self._grf_view].reshape(2, 6)
+        np.negative(g[0], out=out[:, :3])
+        g[2] -= g[3]
+        g[5] -= g[6]
+        g[2] *= g[4]
+        g[5] *= g[7]
+        g[1] += g[2]
+        g[1] -= g[5]
+        np.negative(g[1], out=out[:, 3:])
+        if not absolute_positions:
+            obs[self._rel_idx] -= flat[self._rel_src]
+        return obs

@@ -1,0 +1,269 @@
+"""The walking task: gait14dof22musc tracks a real human gait cycle at a target speed.
+
+Physics read-outs live in :mod:`musclewalk.envs.physics`, reward terms in :mod:`musclewalk.envs.rewards`,
+defaults in :class:`musclewalk.envs.config.WalkConfig`; this module joins them into a gymnasium ``Env``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from musclewalk.envs.config import MAX_EPISODE_STEPS, WalkConfig
+from musclewalk.envs.layout import ObservationLayout
+from musclewalk.envs.physics import WalkPhysics, instrument
+from musclewalk.envs.rewards import effort, goal_reward, imitation_reward, mean_squared_error
+from musclewalk.model.assets import model_path
+from musclewalk.motion.reference import ReferenceMotion, load_default, load_treadmill
+
+FloatArray = NDArray[np.float64]
+
+
+def load_reference(name: str) -> ReferenceMotion:
+    """``'overground'``, ``'treadmill'`` or a path to a ``.mot`` in gait14dof22musc coordinates."""
+    if name == "overground":
+        return load_default()
+    if name == "treadmill":
+        return load_treadmill()
+    if not Path(name).is_file():
+        raise FileNotFoundError(f"reference {name!r} is neither 'overground', 'treadmill' nor a .mot file")
+    return ReferenceMotion.from_mot(name)
+
+
+class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v0``, ``Walk2D-v0``).
+
+    ## Model
+    OpenSim's ``gait14dof22musc`` (3-D: 14 DoF, or its planar variant: 9 DoF) built into MuJoCo by
+    :mod:`musclewalk.model.mjcf_build`; Y up, X forward, Z to the right. Physics timestep 0.005 s.
+
+    ## Action space
+    ``Box(0, 1, (22,), float32)``: muscle excitations in actuator order (``env.unwrapped.muscles``: abd_r,
+    add_r, hamstrings_r, bifemsh_r, glut_max_r, iliopsoas_r, rect_fem_r, vasti_r, gastroc_r, soleus_r,
+    tib_ant_r, then the same for the left leg), held for ``control_dt`` (0.01 s, 2 physics steps). Activation
+    follows with time constants 0.01 s / 0.04 s. Values outside [0, 1] are clipped; a NaN or a wrong shape
+    raises ``ValueError``.
+
+    ## Observation space
+    ``Box(-inf, inf, (296,), float32)``, in the layout of osim-rl's ``state_desc`` (``env.observation_layout``
+    names every block, its slice, units and element labels; ``env.observation_structure`` gives the sizes):
+
+    | slice   | block                 | size | units      | content                                         |
+    |---------|-----------------------|------|------------|-------------------------------------------------|
+    | 0:39    | body_pos              | 13x3 | m          | body origins (bodies below), x y z each         |
+    | 39:78   | body_vel              | 13x3 | m/s        | their linear velocities, ground frame           |
+    | 78:117  | body_pos_rot          | 13x3 | rad        | orientations, body-fixed XYZ Euler (OpenSim's)  |
+    | 117:156 | body_vel_rot          | 13x3 | rad/s      | angular velocities, ground frame                |
+    | 156:178 | muscle_fiber_force    | 22   | N          | fibre tension (tendon tension / cos pennation)  |
+    | 178:200 | muscle_fiber_length   | 22   | m          | fibre length (rigid tendon)                     |
+    | 200:222 | muscle_fiber_velocity | 22   | m/s        | fibre lengthening velocity                      |
+    | 222:244 | muscle_activation     | 22   | 1          | activation                                      |
+    | 244:261 | joint_pos             | 17   | rad, m     | the 17 OpenSim coordinates, locked ones too     |
+    | 261:278 | joint_vel             | 17   | rad/s, m/s | their speeds (0 for locked ones)                |
+    | 278:281 | mass_center_pos       | 3    | m          | whole-body centre of mass                       |
+    | 281:284 | mass_center_vel       | 3    | m/s        | its velocity                                    |
+    | 284:287 | foot_r_force          | 3    | N          | ground reaction force on calcn_r + toes_r       |
+    | 287:290 | foot_r_torque         | 3    | N m        | its moment about the whole-body centre of mass  |
+    | 290:293 | foot_l_force          | 3    | N          | ground reaction force on calcn_l + toes_l       |
+    | 293:296 | foot_l_torque         | 3    | N m        | its moment about the whole-body centre of mass  |
+
+    Bodies, in order: pelvis, femur_r, tibia_r, talus_r, calcn_r, toes_r, femur_l, tibia_l, talus_l, calcn_l,
+    toes_l, torso, head. Coordinates, in order: pelvis_tilt, pelvis_list, pelvis_rotation, pelvis_tx, pelvis_ty,
+    pelvis_tz, hip_flexion_r, hip_adduction_r, hip_rotation_r, knee_angle_r, ankle_angle_r, then the left leg,
+    lumbar_extension (hip_rotation and lumbar_extension are locked in gait14dof22musc; the planar model also
+    locks pelvis_list, pelvis_rotation, pelvis_tz and hip_adduction).
+
+    By default horizontal positions (x and z of ``body_pos`` and ``mass_center_pos``, and the ``pelvis_tx`` and
+    ``pelvis_tz`` coordinates) are relative to the pelvis origin, so the vector stays stationary as the model
+    walks (the pelvis entries are then 0); ``absolute_positions=True`` gives ground-frame values. Ground
+    reaction forces are those of the last physics sub-step, in the ground frame. The foot moments are taken
+    about the whole-body centre of mass (MuJoCo's ``cfrc_ext`` reference point, at the start of that sub-step),
+    not the ground origin, so they do not grow with the distance walked; the moment about another point ``p``
+    is ``torque + (com - p) x force``.
+
+    ## Rewards (``musclewalk.envs.rewards``; weights and scales in :class:`~musclewalk.envs.config.WalkConfig`)
+    ``reward = 0.6 * imitation + 0.4 * goal - effort_weight * effort`` with
+    ``goal = exp(-8 (dvx^2 + dvz^2))`` (pelvis velocity error against ``target_velocity`` forward and 0
+    sideways), ``imitation = 0.75 exp(-2 mse_pos) + 0.25 exp(-0.1 mse_vel)`` over ``imitation_coordinates``
+    (knees, hip flexion and adduction, ankles, pelvis rotation, tilt, list; those the model locks are dropped)
+    against the reference's mean cycle at the current phase ``phase0 + t / cycle_duration``, and
+    ``effort = sum(activation^2)`` (weight 0 by default). ``info`` has the weighted terms ``reward_imitation``,
+    ``reward_goal``, ``reward_effort`` (they sum to the reward) and the raw ``imitation``, ``goal``,
+    ``effort``, ``mse_pos``, ``mse_vel``, plus ``phase``, ``time``, ``pelvis_height`` and ``sim_unstable``.
+
+    ## Starting state
+    ``init='default'``: OpenSim's default pose, lowered so the foot spheres touch the ground, at rest, phase 0.
+    ``init='reference'``: the reference cycle at a uniformly random phase, with its velocities (reference state
+    initialisation), feet on the ground. ``reset_noise_scale`` adds uniform noise to the rotational coordinates
+    and their speeds. ``reset(options={"phase": p})`` fixes the phase.
+
+    ## Episode end
+    Terminated when the pelvis origin is below ``min_pelvis_height`` (0.6 m). Truncated by gymnasium's
+    ``TimeLimit`` after ``max_episode_steps`` (registered default 1000 = 10 s;
+    ``gymnasium.make(id, max_episode_steps=N)`` changes it), or at once with ``info["sim_unstable"] = True``
+    if the physics blows up (MuJoCo's bad qpos / qvel / qacc warnings), so a training run does not crash.
+
+    ## Version history
+    - v0: first version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+
+    def __init__(self, config: WalkConfig | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
+        if config is not None and kwargs:
+            raise TypeError("pass either a WalkConfig or keyword fields, not both")
+        self.config = config if config is not None else WalkConfig.from_kwargs(**kwargs)
+        cfg = self.config
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+        path = Path(cfg.model) if cfg.model.endswith(".xml") else model_path(cfg.model)
+        model = instrument(mujoco.MjSpec.from_file(str(path))).compile()
+        self.physics = WalkPhysics(model)
+        ts = float(model.opt.timestep)
+        n = round(cfg.control_dt / ts)
+        if n < 1 or abs(n * ts - cfg.control_dt) > 1e-9:
+            raise ValueError(f"control_dt {cfg.control_dt} s is not a multiple of the timestep {ts} s")
+        self.n_substeps = n
+        self.dt = n * ts
+        self.reference = load_reference(cfg.reference)
+        self.target_velocity = (self.reference.forward_speed if cfg.target_velocity is None
+                                else float(cfg.target_velocity))
+        p = self.physics
+        free = set(p.free_coordinates)
+        unknown = [c for c in cfg.imitation_coordinates if c not in p.coordinates]
+        if unknown:
+            raise ValueError(f"imitation_coordinates {unknown} are not coordinates of {cfg.model!r}")
+        self.tracked_coordinates = tuple(c for c in cfg.imitation_coordinates if c in free)
+        L = p.layout
+        self._track_pos = np.array([L.index("joint_pos", c) for c in self.tracked_coordinates], dtype=np.intp)
+        self._track_vel = np.array([L.index("joint_vel", c) for c in self.tracked_coordinates], dtype=np.intp)
+        self._act = L["muscle_activation"].slice
+        self._track_ref = np.array([self.reference.index(c) for c in self.tracked_coordinates], dtype=np.intp)
+        self._vx = L.index("joint_vel", "pelvis_tx")
+        self._vz = L.index("joint_vel", "pelvis_tz")
+        self.muscles = p.muscles
+        self.observation_layout: ObservationLayout = p.layout
+        self.observation_structure = p.layout.structure()
+        nu = model.nu
+        self._action_shape = (nu,)
+        self.action_space = spaces.Box(0.0, 1.0, (nu,), np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (p.layout.size,), np.float32)
+        self._ref_pos = np.zeros((MAX_EPISODE_STEPS + 1, len(self.tracked_coordinates)))
+        self._ref_vel = np.zeros_like(self._ref_pos)
+        self._phase0 = 0.0
+        self._steps = 0
+        self._last_obs = np.zeros(p.layout.size, dtype=np.float32)
+        self._renderer: mujoco.Renderer | None = None
+
+    # -- gymnasium API ---------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        cfg, p = self.config, self.physics
+        options = options or {}
+        if "phase" in options:
+            phase = float(options["phase"]) % 1.0
+        else:
+            phase = float(self.np_random.uniform()) if cfg.init == "reference" else 0.0
+        self._phase0 = phase
+        m = p.model
+        qpos, qvel = m.qpos0.copy(), np.zeros(m.nv)
+        if cfg.init == "reference":
+            pos, vel = self.reference.sample(phase)
+            for k, name in enumerate(self.reference.coordinate_names):
+                if name in p.free_coordinates and name not in ("pelvis_tx", "pelvis_ty", "pelvis_tz"):
+                    qpos[m.joint(name).qposadr[0]] = pos[k]
+                if name in p.free_coordinates and name != "pelvis_ty":
+                    qvel[m.joint(name).dofadr[0]] = vel[k]
+        if cfg.reset_noise_scale > 0:
+            s = cfg.reset_noise_scale
+            for name in p.free_coordinates:
+                if m.jnt_type[m.joint(name).id] == mujoco.mjtJoint.mjJNT_HINGE:
+                    qpos[m.joint(name).qposadr[0]] += self.np_random.uniform(-s, s)
+                    qvel[m.joint(name).dofadr[0]] += self.np_random.uniform(-s, s)
+        p.reset(qpos, qvel, activation=None, clearance=0.0)
+        t = np.arange(MAX_EPISODE_STEPS + 1) * self.dt
+        ref_pos, ref_vel = self.reference.sample(phase + t / self.reference.cycle_duration, cumulative=True)
+        self._ref_pos = ref_pos[:, self._track_ref]
+        self._ref_vel = ref_vel[:, self._track_ref]
+        self._steps = 0
+        obs = p.observation(cfg.absolute_positions).astype(np.float32)
+        self._last_obs = obs
+        return obs, {"phase": phase, "time": 0.0, "pelvis_height": p.pelvis_height()}
+
+    def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self._action_shape:
+            raise ValueError(f"action must have shape {self._action_shape} (one excitation per muscle), "
+                             f"got {a.shape}")
+        if np.isnan(a.sum()):
+            raise ValueError(f"action contains NaN at muscle index {int(np.flatnonzero(np.isnan(a))[0])}")
+        p = self.physics
+        blew_up = p.step(np.clip(a, 0.0, 1.0), self.n_substeps)
+        self._steps += 1
+        obs64 = p.observation(self.config.absolute_positions)
+        obs = obs64.astype(np.float32)
+        if blew_up or not np.isfinite(obs64.sum()):
+            info = {"sim_unstable": True, "time": self._steps * self.dt, "phase": self._phase(),
+                    "reward_imitation": 0.0, "reward_goal": 0.0, "reward_effort": 0.0}
+            return self._last_obs.copy(), 0.0, False, True, info
+        self._last_obs = obs
+        reward, info = self.reward_terms(obs64)
+        terminated = info["pelvis_height"] < self.config.min_pelvis_height
+        return obs, reward, terminated, False, info
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.physics.model, height=480, width=640)
+        self._renderer.update_scene(self.physics.data, camera="side")
+        return self._renderer.render()
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- task --------------------------------------------------------------------------------------------
+    def _phase(self) -> float:
+        return (self._phase0 + self._steps * self.dt / self.reference.cycle_duration) % 1.0
+
+    def reward_terms(self, obs: FloatArray) -> tuple[float, dict[str, Any]]:
+        """Reward and its terms (the step's ``info``) for the float64 observation ``obs`` (shape ``(296,)``,
+        ``env.physics.observation()``) against the reference at the current step."""
+        cfg, k = self.config, self._steps
+        ref_pos, ref_vel = self.reference_state(k)
+        mse_pos = mean_squared_error(obs[self._track_pos], ref_pos)
+        mse_vel = mean_squared_error(obs[self._track_vel], ref_vel)
+        imitation = imitation_reward(mse_pos, mse_vel, cfg.position_weight, cfg.velocity_weight,
+                                     cfg.position_scale, cfg.velocity_scale)
+        goal = goal_reward(float(obs[self._vx]), float(obs[self._vz]), self.target_velocity, cfg.goal_scale)
+        eff = effort(obs[self._act])
+        r_imit = cfg.imitation_weight * imitation
+        r_goal = cfg.goal_weight * goal
+        r_eff = -cfg.effort_weight * eff
+        info = {"reward_imitation": r_imit, "reward_goal": r_goal, "reward_effort": r_eff,
+                "imitation": imitation, "goal": goal, "effort": eff, "mse_pos": mse_pos, "mse_vel": mse_vel,
+                "phase": self._phase(), "time": k * self.dt, "pelvis_height": self.physics.pelvis_height(),
+                "sim_unstable": False}
+        return r_imit + r_goal + r_eff, info
+
+    # -- helpers for users ---------------------------------------------------------------------------------
+    def reference_state(self, step: int | None = None) -> tuple[FloatArray, FloatArray]:
+        """Reference positions and velocities of ``tracked_coordinates`` at episode step ``step`` (default: now),
+        shapes ``(n_tracked,)``, read-only; rad and rad/s."""
+        k = self._steps if step is None else step
+        if k >= len(self._ref_pos):  # a longer episode than the default: extend the table (doubling)
+            t = np.arange(len(self._ref_pos), 2 * max(k, len(self._ref_pos))) * self.dt
+            pos, vel = self.reference.sample(self._phase0 + t / self.reference.cycle_duration)
+            self._ref_pos = np.vstack([self._ref_pos, pos[:, self._track_ref]])
+            self._ref_vel = np.vstack([self._ref_vel, vel[:, self._track_ref]])
+        return self._ref_pos[k], self._ref_vel[k]

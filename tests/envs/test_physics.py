@@ -1,0 +1,163 @@
+"""Read-outs of WalkPhysics against MuJoCo's own slow functions and conservation laws."""
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from musclewalk.envs.physics import WalkPhysics, euler_xyz, instrument
+from musclewalk.model.assets import model_path
+from musclewalk.model.fiber import fiber_state
+from musclewalk.model.kinematics import coordinate_values
+
+
+@pytest.fixture(scope="module")
+def physics():
+    model = instrument(mujoco.MjSpec.from_file(str(model_path("gait14dof22musc")))).compile()
+    return WalkPhysics(model)
+
+
+def _walk_a_little(p, n=25, seed=0):
+    rng = np.random.default_rng(seed)
+    p.reset()
+    for _ in range(n):
+        p.step(rng.random(p.model.nu) * 0.4, 2)
+
+
+def test_euler_xyz_matches_scipy_body_fixed_xyz():
+    rots = Rotation.random(50, random_state=1)
+    R = rots.as_matrix()
+    np.testing.assert_allclose(euler_xyz(R), rots.as_euler("XYZ"), atol=1e-12)
+    np.testing.assert_allclose(euler_xyz(R.reshape(50, 9)), rots.as_euler("XYZ"), atol=1e-12)
+
+
+def test_split_stepping_is_bit_identical_to_mj_step(physics):
+    p = physics
+    p.reset()
+    m = p.model
+    d2 = mujoco.MjData(m)
+    d2.qpos[:], d2.qvel[:] = p.data.qpos, p.data.qvel
+    mujoco.mj_forward(m, d2)
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        u = rng.random(m.nu)
+        p.step(u, 2)
+        d2.ctrl[:] = u
+        mujoco.mj_step(m, d2)
+        mujoco.mj_step(m, d2)
+    assert np.array_equal(p.data.qpos, d2.qpos) and np.array_equal(p.data.qvel, d2.qvel)
+
+
+def test_observation_blocks_equal_mujoco_readouts(physics):
+    p = physics
+    _walk_a_little(p)
+    m, d = p.model, p.data
+    L = p.layout
+    obs = p.observation(absolute_positions=True)
+    ids = [m.body(b).id for b in ("pelvis", "femur_r", "tibia_r", "talus_r", "calcn_r", "toes_r", "femur_l",
+                                  "tibia_l", "talus_l", "calcn_l", "toes_l", "torso", "head")]
+    np.testing.assert_allclose(obs[L["body_pos"].slice], d.xpos[ids].ravel(), atol=1e-12)
+    vel = np.zeros((len(ids), 6))
+    for k, b in enumerate(ids):
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, b, vel[k], 0)
+    np.testing.assert_allclose(obs[L["body_vel"].slice], vel[:, 3:].ravel(), atol=1e-9)
+    np.testing.assert_allclose(obs[L["body_vel_rot"].slice], vel[:, :3].ravel(), atol=1e-9)
+    eul = Rotation.from_matrix(d.xmat[ids].reshape(-1, 3, 3)).as_euler("XYZ")
+    np.testing.assert_allclose(obs[L["body_pos_rot"].slice], eul.ravel(), atol=1e-9)
+    length, velocity, force = fiber_state(p.muscle_parameters, d.actuator_length, d.actuator_velocity,
+                                          -d.actuator_force)
+    np.testing.assert_allclose(obs[L["muscle_fiber_length"].slice], length, rtol=1e-12)
+    np.testing.assert_allclose(obs[L["muscle_fiber_velocity"].slice], velocity, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(obs[L["muscle_fiber_force"].slice], force, rtol=1e-12)
+    assert np.all(obs[L["muscle_fiber_force"].slice] > 0)
+    np.testing.assert_array_equal(obs[L["muscle_activation"].slice], d.act)
+    np.testing.assert_allclose(obs[L["joint_pos"].slice], coordinate_values(m, d.qpos), atol=0)
+    lumbar = L.index("joint_pos", "lumbar_extension")
+    assert obs[lumbar] == pytest.approx(np.deg2rad(-5.0), abs=1e-6)  # locked at its default
+    assert obs[L.index("joint_vel", "lumbar_extension")] == 0.0
+    com = (m.body_mass[:, None] * d.xipos).sum(0) / m.body_mass.sum()
+    np.testing.assert_allclose(obs[L["mass_center_pos"].slice], com, atol=1e-12)
+    mujoco.mj_subtreeVel(m, d)
+    np.testing.assert_allclose(obs[L["mass_center_vel"].slice], d.subtree_linvel[0], atol=1e-12)
+
+
+def test_fiber_state_hand_values(physics):
+    mp = physics.muscle_parameters
+    k = physics.muscles.index("soleus_r")  # pennation 25 deg in gait14dof22musc
+    lopt, alpha = mp.optimal_fiber_length[k], mp.pennation_angle_at_optimal[k]
+    assert alpha == pytest.approx(np.deg2rad(25), abs=1e-4)
+    L = np.zeros(physics.model.nu)
+    L[:] = mp.tendon_slack_length + mp.optimal_fiber_length * np.cos(mp.pennation_angle_at_optimal)
+    length, vel, force = fiber_state(mp, L, np.full_like(L, 0.1), np.full_like(L, 100.0))
+    # at L = l_TS + l_opt cos(alpha_opt) the fibre is at its optimal length and angle
+    np.testing.assert_allclose(length, mp.optimal_fiber_length, rtol=1e-12)
+    assert vel[k] == pytest.approx(0.1 * np.cos(alpha)) and force[k] == pytest.approx(100 / np.cos(alpha))
+    assert lopt > 0
+
+
+def test_ground_reaction_equals_contact_forces(physics):
+    """After a reset (mj_forward), GRF read-outs equal the sum over foot contacts of mj_contactForce in the
+    world frame, and the moment about the whole-body COM equals sum (p - com) x f + contact torques."""
+    p = physics
+    m = p.model
+    qpos = m.qpos0.copy()
+    p.reset(qpos, clearance=-0.004)  # press the feet 4 mm into the ground
+    d = p.data
+    assert d.ncon >= 4
+    feet = {"r": {m.body("calcn_r").id, m.body("toes_r").id}, "l": {m.body("calcn_l").id, m.body("toes_l").id}}
+    com = d.subtree_com[m.body("pelvis").id]
+    expect = {"r": np.zeros(6), "l": np.zeros(6)}
+    for i in range(d.ncon):
+        c = d.contact[i]
+        f6 = np.zeros(6)
+        mujoco.mj_contactForce(m, d, i, f6)
+        frame = c.frame.reshape(3, 3)
+        f_world, t_world = frame.T @ f6[:3], frame.T @ f6[3:]
+        b1, b2 = m.geom_bodyid[c.geom1], m.geom_bodyid[c.geom2]
+        for side, ids in feet.items():
+            sign = 1.0 if b2 in ids else (-1.0 if b1 in ids else 0.0)  # force is on geom2, from geom1
+            if sign:
+                expect[side][:3] += sign * f_world
+                expect[side][3:] += sign * (np.cross(c.pos - com, f_world) + t_world)
+    obs = p.observation()
+    L = p.layout
+    np.testing.assert_allclose(obs[L["foot_r_force"].slice], expect["r"][:3], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(obs[L["foot_l_torque"].slice], expect["l"][3:], rtol=1e-9, atol=1e-9)
+    assert obs[L.index("foot_r_force", "y")] > 50  # pushing up
+
+
+def test_linear_momentum_balance():
+    """Impulse-momentum over 1 s of a loaded stance: M (v_com(T) - v_com(0)) = sum dt (GRF + M g), since every
+    other force is internal. Semi-implicit integration leaves an O(dt) residual (measured 0.3 % of M g T); a GRF
+    with a wrong sign, frame or a missing body is off by tens of percent."""
+    model = instrument(mujoco.MjSpec.from_file(str(model_path("gait14dof22musc")))).compile()
+    p = WalkPhysics(model)
+    L = p.layout
+    M, dt, g = model.body_mass.sum(), model.opt.timestep, model.opt.gravity
+    p.reset()
+    P0 = M * p.observation()[L["mass_center_vel"].slice]
+    impulse, load = np.zeros(3), 0.0
+    for _ in range(200):
+        p.step(np.full(model.nu, 0.2), 1)
+        obs = p.observation()
+        grf = obs[L["foot_r_force"].slice] + obs[L["foot_l_force"].slice]
+        impulse += dt * (grf + M * g)
+        load += dt * grf[1]
+    P = M * obs[L["mass_center_vel"].slice]
+    assert load > 0.3 * M * 9.8 * 200 * dt  # the feet did carry the body
+    np.testing.assert_allclose(P - P0, impulse, atol=0.01 * M * 9.8 * 200 * dt)
+
+
+def test_relative_positions_subtract_the_pelvis(physics):
+    p = physics
+    _walk_a_little(p)
+    L = p.layout
+    a, r = p.observation(absolute_positions=True), p.observation()
+    px, pz = p.data.xpos[p.model.body("pelvis").id][[0, 2]]
+    assert r[L.index("body_pos", "pelvis.x")] == 0.0 and r[L.index("joint_pos", "pelvis_tx")] == pytest.approx(0)
+    np.testing.assert_allclose(r[L.index("body_pos", "head.x")], a[L.index("body_pos", "head.x")] - px)
+    np.testing.assert_allclose(r[L.index("mass_center_pos", "z")], a[L.index("mass_center_pos", "z")] - pz)
+    assert r[L.index("body_pos", "head.y")] == a[L.index("body_pos", "head.y")]
+    same = np.ones(L.size, bool)
+    same[p._rel_idx] = False
+    np.testing.assert_array_equal(r[same], a[same])
