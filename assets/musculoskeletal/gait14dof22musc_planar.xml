@@ -2,7 +2,9 @@
 <mujoco model="gait14dof22musc_planar">
   <compiler angle="radian" inertiafromgeom="false"/>
 
-  <option timestep="0.005" gravity="0 -9.80665 0" integrator="implicitfast" iterations="50"/>
+  <option timestep="0.005" gravity="0 -9.80665 0" integrator="implicitfast" iterations="50">
+    <flag warmstart="disable"/>
+  </option>
 
   <statistic extent="1.8" center="0 0.9 0"/>
 
@@ -62,9 +64,7 @@
         <site name="med_gas_r-P1" size="0.004" pos="-0.019 -0.3929 -0.0235" group="3"/>
         <body name="tibia_r" pos="-0.00449986 -0.395821 0">
           <inertial pos="0 -0.1867 0" quat="0.5 0.5 -0.5 0.5" mass="3.7075" diaginertia="0.0511 0.0504 0.0051"/>
-          <joint name="knee_angle_r_translation1" type="slide" axis="1 0 0"/>
-          <joint name="knee_angle_r_translation2" type="slide" axis="0 1 0"/>
-          <joint name="knee_angle_r"/>
+          <joint name="knee_angle_r" pos="-0.00436559 -0.0123823 0"/>
           <geom name="tibia_r_vis0" size="0.02 0.215" pos="0 -0.215 0" quat="0.707107 -0.707107 0 0" type="capsule" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
           <site name="semimem_r-P3" size="0.004" pos="-0.027 -0.04771 -0.01957" group="3"/>
           <site name="bifemsh_r-P2" size="0.004" pos="-0.0301 -0.036 0.02943" group="3"/>
@@ -91,27 +91,25 @@
               </body>
             </body>
           </body>
-          <body name="semimem_r-P2" pos="-0.0348241 -0.0349705 -0.0189">
+          <body name="semimem_r-P2" pos="-0.0348248 -0.0349697 -0.0188999">
             <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-            <joint name="semimem_r-P2_retract" type="slide" armature="1" axis="0.108946 -0.993013 -0.0453479"/>
+            <joint name="semimem_r-P2_retract" type="slide" armature="1" axis="0.111715 -0.992704 -0.0453785"/>
             <site name="semimem_r-P2" size="0.004" group="3"/>
           </body>
-          <body name="rect_fem_r-P3" pos="0.0617576 0.020984 0.0014">
+          <body name="rect_fem_r-P3" pos="0.0356778 -0.0621221 0.0014">
             <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-            <joint name="rect_fem_r-P3_x" type="slide" armature="1" axis="1 0 0"/>
-            <joint name="rect_fem_r-P3_y" type="slide" armature="1" axis="0 1 0"/>
-            <site name="rect_fem_r-P3" size="0.004" group="3"/>
+            <joint name="rect_fem_r-P3_angle" armature="0.0075676"/>
+            <site name="rect_fem_r-P3" size="0.004" pos="0.0260798 0.0831061 0" group="3"/>
           </body>
-          <body name="vas_int_r-P4" pos="0.0554632 0.0252923 0.0018">
+          <body name="vas_int_r-P4" pos="0.0316276 -0.113084 0.0018">
             <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-            <joint name="vas_int_r-P4_x" type="slide" armature="1" axis="1 0 0"/>
-            <joint name="vas_int_r-P4_y" type="slide" armature="1" axis="0 1 0"/>
-            <site name="vas_int_r-P4" size="0.004" group="3"/>
+            <joint name="vas_int_r-P4_angle" armature="0.0196497"/>
+            <site name="vas_int_r-P4" size="0.004" pos="0.0238356 0.138377 0" group="3"/>
           </body>
         </body>
-        <body name="med_gas_r-P2" pos="-0.0299725 -0.402093 -0.0257676">
+        <body name="med_gas_r-P2" pos="-0.0299719 -0.402093 -0.0257681">
           <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-          <joint name="med_gas_r-P2_retract" type="slide" armature="1" axis="0.23821 0.929988 0.279961"/>
+          <joint name="med_gas_r-P2_retract" type="slide" armature="1" axis="0.244797 0.928687 0.278593"/>
           <site name="med_gas_r-P2" size="0.004" group="3"/>
         </body>
       </body>
@@ -131,9 +129,7 @@
         <site name="med_gas_l-P1" size="0.004" pos="-0.019 -0.3929 0.0235" group="3"/>
         <body name="tibia_l" pos="-0.00449986 -0.395821 0">
           <inertial pos="0 -0.1867 0" quat="0.5 0.5 -0.5 0.5" mass="3.7075" diaginertia="0.0511 0.0504 0.0051"/>
-          <joint name="knee_angle_l_translation1" type="slide" axis="1 0 0"/>
-          <joint name="knee_angle_l_translation2" type="slide" axis="0 1 0"/>
-          <joint name="knee_angle_l"/>
+          <joint name="knee_angle_l" pos="-0.00436559 -0.0123823 0"/>
           <geom name="tibia_l_vis0" size="0.02 0.215" pos="0 -0.215 0" quat="0.707107 -0.707107 0 0" type="capsule" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
           <site name="semimem_l-P3" size="0.004" pos="-0.027 -0.04771 0.01957" group="3"/>
           <site name="bifemsh_l-P2" size="0.004" pos="-0.0301 -0.036 -0.02943" group="3"/>
@@ -160,27 +156,25 @@
               </body>
             </body>
           </body>
-          <body name="semimem_l-P2" pos="-0.0348241 -0.0349705 0.0189">
+          <body name="semimem_l-P2" pos="-0.0348248 -0.0349697 0.0188999">
             <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-            <joint name="semimem_l-P2_retract" type="slide" armature="1" axis="0.108946 -0.993013 0.0453479"/>
+            <joint name="semimem_l-P2_retract" type="slide" armature="1" axis="0.111715 -0.992704 0.0453785"/>
             <site name="semimem_l-P2" size="0.004" group="3"/>
           </body>
-          <body name="rect_fem_l-P3" pos="0.0617576 0.020984 -0.0014">
+          <body name="rect_fem_l-P3" pos="0.0356778 -0.0621221 -0.0014">
             <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-            <joint name="rect_fem_l-P3_x" type="slide" armature="1" axis="1 0 0"/>
-            <joint name="rect_fem_l-P3_y" type="slide" armature="1" axis="0 1 0"/>
-            <site name="rect_fem_l-P3" size="0.004" group="3"/>
+            <joint name="rect_fem_l-P3_angle" armature="0.0075676"/>
+            <site name="rect_fem_l-P3" size="0.004" pos="0.0260798 0.0831061 0" group="3"/>
           </body>
-          <body name="vas_int_l-P4" pos="0.0554632 0.0252923 -0.0018">
+          <body name="vas_int_l-P4" pos="0.0316276 -0.113084 -0.0018">
             <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-            <joint name="vas_int_l-P4_x" type="slide" armature="1" axis="1 0 0"/>
-            <joint name="vas_int_l-P4_y" type="slide" armature="1" axis="0 1 0"/>
-            <site name="vas_int_l-P4" size="0.004" group="3"/>
+            <joint name="vas_int_l-P4_angle" armature="0.0196497"/>
+            <site name="vas_int_l-P4" size="0.004" pos="0.0238356 0.138377 0" group="3"/>
           </body>
         </body>
-        <body name="med_gas_l-P2" pos="-0.0299725 -0.402093 0.0257676">
+        <body name="med_gas_l-P2" pos="-0.0299719 -0.402093 0.0257681">
           <inertial pos="0 0 0" mass="1e-06" diaginertia="1e-10 1e-10 1e-10"/>
-          <joint name="med_gas_l-P2_retract" type="slide" armature="1" axis="0.23821 0.929988 -0.279961"/>
+          <joint name="med_gas_l-P2_retract" type="slide" armature="1" axis="0.244797 0.928687 -0.278593"/>
           <site name="med_gas_l-P2" size="0.004" group="3"/>
         </body>
       </body>
@@ -334,24 +328,16 @@
   </tendon>
 
   <equality>
-    <joint name="knee_angle_r_translation1_coupling" joint1="knee_angle_r_translation1" joint2="knee_angle_r" polycoef="0 -0.00795826 0.00688109 0.00762886 0.00128452" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="knee_angle_r_translation2_coupling" joint1="knee_angle_r_translation2" joint2="knee_angle_r" polycoef="0 0.00321827 -0.0053202 0.00111822 0.000711029" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="knee_angle_l_translation1_coupling" joint1="knee_angle_l_translation1" joint2="knee_angle_l" polycoef="0 -0.00795826 0.00688109 0.00762886 0.00128452" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="knee_angle_l_translation2_coupling" joint1="knee_angle_l_translation2" joint2="knee_angle_l" polycoef="0 0.00321827 -0.0053202 0.00111822 0.000711029" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="semimem_r-P2_retract_coupling" joint1="semimem_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.00296978 0.0109611 0.000191316 -0.00130715" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="semimem_r-P2_retract_coupling" joint1="semimem_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.00297864 0.0110071 0.000230767 -0.00129678" solref="0.01" solimp="0.9999 0.9999"/>
     <joint name="psoas_r-P3_retract_coupling" joint1="psoas_r-P3_retract" joint2="hip_flexion_r" polycoef="0 -0.00391336 0.00360471 0.0129759 -0.00516121" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="rect_fem_r-P3_x_coupling" joint1="rect_fem_r-P3_x" joint2="knee_angle_r" polycoef="0 0.0531354 0.0536521 0.0305435 0.00577082" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="rect_fem_r-P3_y_coupling" joint1="rect_fem_r-P3_y" joint2="knee_angle_r" polycoef="0 -0.0131351 -0.0192546 -0.0129365 -0.00312955" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="vas_int_r-P4_x_coupling" joint1="vas_int_r-P4_x" joint2="knee_angle_r" polycoef="0 0.0576564 0.0605823 0.0348082 0.0066739" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="vas_int_r-P4_y_coupling" joint1="vas_int_r-P4_y" joint2="knee_angle_r" polycoef="0 -0.00600714 -0.0102898 -0.00810385 -0.00219526" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="med_gas_r-P2_retract_coupling" joint1="med_gas_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.000251468 -0.00676446 -0.0149851 -0.00492303" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="semimem_l-P2_retract_coupling" joint1="semimem_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.00296978 0.0109611 0.000191316 -0.00130715" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="rect_fem_r-P3_angle_coupling" joint1="rect_fem_r-P3_angle" joint2="knee_angle_r" polycoef="0 -0.684025 -0.739782 -0.426377 -0.0851692" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="vas_int_r-P4_angle_coupling" joint1="vas_int_r-P4_angle" joint2="knee_angle_r" polycoef="0 -0.446639 -0.492656 -0.285146 -0.0572001" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="med_gas_r-P2_retract_coupling" joint1="med_gas_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.000264442 -0.00671382 -0.0149499 -0.00491136" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="semimem_l-P2_retract_coupling" joint1="semimem_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.00297864 0.0110071 0.000230767 -0.00129678" solref="0.01" solimp="0.9999 0.9999"/>
     <joint name="psoas_l-P3_retract_coupling" joint1="psoas_l-P3_retract" joint2="hip_flexion_l" polycoef="0 -0.00391336 0.00360471 0.0129759 -0.00516121" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="rect_fem_l-P3_x_coupling" joint1="rect_fem_l-P3_x" joint2="knee_angle_l" polycoef="0 0.0531354 0.0536521 0.0305435 0.00577082" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="rect_fem_l-P3_y_coupling" joint1="rect_fem_l-P3_y" joint2="knee_angle_l" polycoef="0 -0.0131351 -0.0192546 -0.0129365 -0.00312955" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="vas_int_l-P4_x_coupling" joint1="vas_int_l-P4_x" joint2="knee_angle_l" polycoef="0 0.0576564 0.0605823 0.0348082 0.0066739" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="vas_int_l-P4_y_coupling" joint1="vas_int_l-P4_y" joint2="knee_angle_l" polycoef="0 -0.00600714 -0.0102898 -0.00810385 -0.00219526" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="med_gas_l-P2_retract_coupling" joint1="med_gas_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.000251468 -0.00676446 -0.0149851 -0.00492303" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="rect_fem_l-P3_angle_coupling" joint1="rect_fem_l-P3_angle" joint2="knee_angle_l" polycoef="0 -0.684025 -0.739782 -0.426377 -0.0851692" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="vas_int_l-P4_angle_coupling" joint1="vas_int_l-P4_angle" joint2="knee_angle_l" polycoef="0 -0.446639 -0.492656 -0.285146 -0.0572001" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="med_gas_l-P2_retract_coupling" joint1="med_gas_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.000264442 -0.00671382 -0.0149499 -0.00491136" solref="0.01" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>

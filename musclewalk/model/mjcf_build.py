@@ -68,11 +68,21 @@ class BuildOptions:
     timestep: float = 0.005
     integrator: str = "implicitfast"
     solver_iterations: int = 50
+    #: warm-starting Newton from the previous step's accelerations does not pay here (measured: ~7 % slower)
+    warmstart: bool = False
     contact_solref: tuple[float, float] = (0.01, 1.0)
     contact_solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     coupling_solref: tuple[float, float] = (0.01, 1.0)
     coupling_solimp: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
     coupling_degree: int = 4
+    #: coordinate-driven translations of a one-hinge joint (the knee): "pivot" moves the hinge axis to a
+    #: fitted fixed point (no extra degree of freedom), "slides" couples a slide per axis to the coordinate
+    coupled_translations: str = "pivot"
+    #: MovingPathPoints that move in a plane: "hinge" carries the site on a circle fitted to its path (one
+    #: coupled hinge), "slides" moves it with one coupled slide per moving axis
+    moving_points: str = "hinge"
+    #: where each pivot is fitted (coordinate-name prefix, min deg, max deg)
+    pivot_range_deg: tuple[tuple[str, float, float], ...] = (("knee_angle", -90.0, 0.0),)
     mover_armature: float = 1.0
     mover_mass: float = 1e-6
     conditional_points: str = "auto"
@@ -156,6 +166,68 @@ def fit_coupling(fn: Function, q0: float, lo: float, hi: float, degree: int) -> 
     return poly, err
 
 
+def _rotation(axis: FloatArray, angle: float) -> FloatArray:
+    mat = np.zeros(9)
+    mujoco.mju_quat2Mat(mat, _axis_angle_quat(np.asarray(axis, dtype=float), angle))
+    return mat.reshape(3, 3)
+
+
+def fit_pivot(translations: list[tuple[FloatArray, Function]], axis: FloatArray, lo: float,
+              hi: float) -> tuple[FloatArray, float]:
+    """Fold coordinate-driven translations of a hinge's body into a fixed pivot of the hinge.
+
+    ``translations`` are (axis in the body frame, function of the hinge angle q); the hinge rotates by q
+    about ``axis`` (body frame). Finds the pivot j (body frame, perpendicular to ``axis``) for which
+    ``(I - R(q)) j`` best matches ``t(q) - t(0)`` in least squares over [lo, hi]; returns (j, max error in m
+    over [lo, hi]).
+    """
+    qs = np.linspace(lo, hi, 261)
+    t = np.array([sum(np.asarray(a) * (float(fn(q)) - float(fn(0.0))) for a, fn in translations) for q in qs])
+    basis = np.concatenate([np.eye(3) - _rotation(axis, q) for q in qs])
+    j, *_ = np.linalg.lstsq(basis, t.ravel(), rcond=None)
+    j = np.array(_sigv(j))
+    err = np.linalg.norm((basis @ j).reshape(-1, 3) - t, axis=1)
+    return j, float(err.max())
+
+
+def _corrected(fn: Function, residual: Function, i: int) -> Function:
+    """``fn`` plus component ``i`` of ``residual`` (vectorised over q)."""
+    def out(q: object) -> object:
+        qa = np.asarray(q, dtype=float)
+        extra = np.array([residual(float(x))[i] for x in np.ravel(qa)]).reshape(qa.shape)
+        return np.asarray(fn(qa)) + extra
+    return out  # type: ignore[return-value]
+
+
+def fit_circle(points: FloatArray) -> tuple[FloatArray, float]:
+    """Least-squares circle (centre, radius) through 2-D ``points`` (algebraic fit, then Gauss-Newton)."""
+    x, y = points[:, 0], points[:, 1]
+    a = np.stack([2 * x, 2 * y, np.ones_like(x)], axis=1)
+    (cx, cy, k), *_ = np.linalg.lstsq(a, x**2 + y**2, rcond=None)
+    c = np.array([cx, cy])
+    for _ in range(20):
+        d = points - c
+        rho = np.linalg.norm(d, axis=1)
+        jac = np.concatenate([-d / rho[:, None], -np.ones((len(rho), 1))], axis=1)
+        res = rho - rho.mean()
+        step, *_ = np.linalg.lstsq(jac, -res, rcond=None)
+        c = c + step[:2]
+    return np.array(_sigv(c)), float(np.linalg.norm(points - c, axis=1).mean())
+
+
+def _pivot_residual(translations: list[tuple[FloatArray, Function]], axis: FloatArray,
+                    pivot: FloatArray) -> Function:
+    """q -> R(q)^T (t(q) - t(0) - (I - R(q)) pivot): the OpenSim body origin's offset from the pivoted one,
+    in the body frame (shape (3,) for a scalar q)."""
+
+    def residual(q: float) -> FloatArray:
+        rot = _rotation(axis, q)
+        t = sum(np.asarray(a) * (float(fn(q)) - float(fn(0.0))) for a, fn in translations)
+        return rot.T @ (t - (np.eye(3) - rot) @ pivot)
+
+    return residual  # type: ignore[return-value]
+
+
 @dataclass
 class _Coupling:
     slide: str
@@ -179,6 +251,11 @@ class _Builder:
         self.locked: dict[str, float] = {}
         self.retractors: list[tuple[ConditionalPathPoint, str, str]] = []
         self.scores: dict[str, dict[str, float]] = {}
+        self.pivot_errors: dict[str, float] = {}
+        self.mover_sites: dict[str, list[float]] = {}
+        #: body -> (coordinate, q -> where a point fixed in the OpenSim body frame lies in the built body
+        #: frame, minus its location): the moving points of a pivoted body are fitted through this
+        self.pivot_residuals: dict[str, tuple[str, Function]] = {}
 
     # -- world --------------------------------------------------------------------------------------
     def world(self) -> None:
@@ -196,6 +273,8 @@ class _Builder:
             "rk4": mujoco.mjtIntegrator.mjINT_RK4,
         }[self.o.integrator]
         s.option.iterations = self.o.solver_iterations
+        if not self.o.warmstart:
+            s.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
         s.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
         s.visual.global_.elevation = -15
         s.visual.global_.azimuth = 90
@@ -274,6 +353,10 @@ class _Builder:
 
         offset = np.zeros(3)
         slides: list[tuple[str, FloatArray, float]] = []
+        pivoted: list[tuple[FloatArray, Function]] = []  # coupled translations folded into the hinge pivot
+        pivot_coord = hinges[0][0] if len(hinges) == 1 and self.o.coupled_translations == "pivot" else None
+        if self.o.coupled_translations not in ("pivot", "slides"):
+            raise BuildError(f"coupled_translations must be pivot or slides, got {self.o.coupled_translations!r}")
         for ax in trans:
             axis = np.asarray(ax.axis, dtype=float)
             if not ax.coordinates:
@@ -291,6 +374,9 @@ class _Builder:
             driver = self.coords[coord.name]
             q0 = 0.0 if driver.motion_type == "rotational" else driver.default_value
             offset += axis * float(ax.function(q0))
+            if coord.name == pivot_coord:
+                pivoted.append((axis, ax.function))
+                continue
             name = f"{coord.name}_{ax.name}"
             poly, _ = fit_coupling(ax.function, q0, *driver.range, degree=self.o.coupling_degree)
             self.couplings.append(_Coupling(name, coord.name, poly))
@@ -302,8 +388,21 @@ class _Builder:
             if name in self.coords and self.coords[name].clamped:
                 j.range = list(self.coords[name].range)
                 j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        pivot = np.zeros(3)
+        if pivoted:
+            fold = np.array([q_fold[0], -q_fold[1], -q_fold[2], -q_fold[3]])
+            lo, hi = self.coords[hinges[0][0]].range
+            for prefix, dlo, dhi in self.o.pivot_range_deg:
+                if hinges[0][0].startswith(prefix):
+                    lo, hi = max(lo, math.radians(dlo)), min(hi, math.radians(dhi))
+            in_frame = [(_quat_rotate(fold, a), fn) for a, fn in pivoted]
+            pivot, err = fit_pivot(in_frame, hinges[0][1], lo, hi)
+            self.pivot_errors[hinges[0][0]] = err
+            self.pivot_residuals[b.name] = (hinges[0][0], _pivot_residual(in_frame, hinges[0][1], pivot))
         for name, axis, coord in hinges:
             j = body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=_sigv(axis))
+            if pivoted:
+                j.pos = _sigv(pivot)
             if coord.clamped:
                 j.range = list(coord.range)
                 j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -402,8 +501,14 @@ class _Builder:
             c = self.coords[cname]
             q0 = 0.0 if c.motion_type == "rotational" else c.default_value
             loc.append(float(fn(q0)))
+            if p.body in self.pivot_residuals and self.pivot_residuals[p.body][0] == cname:
+                fn = _corrected(fn, self.pivot_residuals[p.body][1], i)
             if not _is_constant_over(fn, *c.range):
                 slides.append(("xyz"[i], i, cname, fn, q0))
+        if len(slides) == 2 and slides[0][2] == slides[1][2] and self.o.moving_points == "hinge":
+            return self._mover_hinge(p, loc, slides)
+        if self.o.moving_points not in ("hinge", "slides"):
+            raise BuildError(f"moving_points must be hinge or slides, got {self.o.moving_points!r}")
         body = self._massless_body(p.body, p.name, _sigv(loc))
         for ax, i, cname, fn, q0 in slides:
             c = self.coords[cname]
@@ -413,6 +518,33 @@ class _Builder:
             body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis, armature=self.o.mover_armature)
             poly, _ = fit_coupling(fn, q0, *c.range, degree=self.o.coupling_degree)
             self.couplings.append(_Coupling(name, cname, poly))
+        return p.name
+
+    def _mover_hinge(self, p: MovingPathPoint, loc: list[float], slides: list) -> str:
+        """A moving point whose two moving axes follow one coordinate: a site on a massless body that turns
+        about a hinge at the centre of the circle fitted to the point's path (perpendicular to its plane)."""
+        (_, i, cname, fx, q0), (_, k, _, fy, _) = slides
+        c = self.coords[cname]
+        qs = np.linspace(*c.range, 400)
+        xy = np.stack([fx(qs), fy(qs)], axis=1)
+        centre, radius = fit_circle(xy)
+        normal = np.zeros(3)
+        normal[3 - i - k] = 1.0 if (k - i) % 3 == 1 else -1.0  # e_i x e_k: positive angle turns e_i to e_k
+        r = xy - centre
+        p0 = np.array([float(fx(q0)), float(fy(q0))]) - centre
+        angle = np.unwrap(np.arctan2(p0[0] * r[:, 1] - p0[1] * r[:, 0], r @ p0))
+        pos = list(loc)
+        pos[i], pos[k] = float(centre[0]), float(centre[1])
+        body = self._massless_body(p.body, p.name, _sigv(pos))
+        site = [0.0, 0.0, 0.0]
+        site[i], site[k] = float(p0[0]), float(p0[1])
+        self.mover_sites[p.name] = _sigv(site)
+        name = f"{p.name}_angle"
+        # armature mover_armature * radius^2: the same effective mass at the site as a slide's
+        body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=list(normal),
+                       armature=_sig(self.o.mover_armature * radius**2))
+        poly, _ = fit_coupling(lambda q: np.interp(q, qs, angle), q0, *c.range, degree=self.o.coupling_degree)
+        self.couplings.append(_Coupling(name, cname, poly))
         return p.name
 
     def _retractor(self, p: ConditionalPathPoint, prev: str, nxt: str) -> None:
@@ -439,7 +571,8 @@ class _Builder:
                     self._retractor(p, mus.path[k - 1].name, mus.path[k + 1].name)
                 elif isinstance(p, MovingPathPoint):
                     body = self.bodies[self._mover(p)]
-                    body.add_site(name=p.name, size=[0.004, 0, 0], group=3)
+                    body.add_site(name=p.name, pos=self.mover_sites.get(p.name, [0.0, 0.0, 0.0]),
+                                  size=[0.004, 0, 0], group=3)
                 else:
                     self.bodies[p.body].add_site(name=p.name, pos=list(p.location), size=[0.004, 0, 0], group=3)
                 t.wrap_site(p.name)
