@@ -339,16 +339,16 @@
   </tendon>
 
   <equality>
-    <joint name="semimem_r-P2_retract_coupling" joint1="semimem_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.00297864 0.0110071 0.000230767 -0.00129678" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="psoas_r-P3_retract_coupling" joint1="psoas_r-P3_retract" joint2="hip_flexion_r" polycoef="0 -0.00391336 0.00360471 0.0129759 -0.00516121" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="rect_fem_r-P3_angle_coupling" joint1="rect_fem_r-P3_angle" joint2="knee_angle_r" polycoef="0 -0.684025 -0.739782 -0.426377 -0.0851692" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="vas_int_r-P4_angle_coupling" joint1="vas_int_r-P4_angle" joint2="knee_angle_r" polycoef="0 -0.446639 -0.492656 -0.285146 -0.0572001" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="med_gas_r-P2_retract_coupling" joint1="med_gas_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.000264442 -0.00671382 -0.0149499 -0.00491136" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="semimem_l-P2_retract_coupling" joint1="semimem_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.00297864 0.0110071 0.000230767 -0.00129678" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="psoas_l-P3_retract_coupling" joint1="psoas_l-P3_retract" joint2="hip_flexion_l" polycoef="0 -0.00391336 0.00360471 0.0129759 -0.00516121" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="rect_fem_l-P3_angle_coupling" joint1="rect_fem_l-P3_angle" joint2="knee_angle_l" polycoef="0 -0.684025 -0.739782 -0.426377 -0.0851692" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="vas_int_l-P4_angle_coupling" joint1="vas_int_l-P4_angle" joint2="knee_angle_l" polycoef="0 -0.446639 -0.492656 -0.285146 -0.0572001" solref="0.01" solimp="0.9999 0.9999"/>
-    <joint name="med_gas_l-P2_retract_coupling" joint1="med_gas_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.000264442 -0.00671382 -0.0149499 -0.00491136" solref="0.01" solimp="0.9999 0.9999"/>
+    <joint name="semimem_r-P2_retract_coupling" joint1="semimem_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.00297864 0.0110071 0.000230767 -0.00129678" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="psoas_r-P3_retract_coupling" joint1="psoas_r-P3_retract" joint2="hip_flexion_r" polycoef="0 -0.00391336 0.00360471 0.0129759 -0.00516121" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="rect_fem_r-P3_angle_coupling" joint1="rect_fem_r-P3_angle" joint2="knee_angle_r" polycoef="0 -0.684025 -0.739782 -0.426377 -0.0851692" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="vas_int_r-P4_angle_coupling" joint1="vas_int_r-P4_angle" joint2="knee_angle_r" polycoef="0 -0.446639 -0.492656 -0.285146 -0.0572001" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="med_gas_r-P2_retract_coupling" joint1="med_gas_r-P2_retract" joint2="knee_angle_r" polycoef="0 0.000264442 -0.00671382 -0.0149499 -0.00491136" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="semimem_l-P2_retract_coupling" joint1="semimem_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.00297864 0.0110071 0.000230767 -0.00129678" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="psoas_l-P3_retract_coupling" joint1="psoas_l-P3_retract" joint2="hip_flexion_l" polycoef="0 -0.00391336 0.00360471 0.0129759 -0.00516121" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="rect_fem_l-P3_angle_coupling" joint1="rect_fem_l-P3_angle" joint2="knee_angle_l" polycoef="0 -0.684025 -0.739782 -0.426377 -0.0851692" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="vas_int_l-P4_angle_coupling" joint1="vas_int_l-P4_angle" joint2="knee_angle_l" polycoef="0 -0.446639 -0.492656 -0.285146 -0.0572001" solref="-40000 -250" solimp="0.9999 0.9999"/>
+    <joint name="med_gas_l-P2_retract_coupling" joint1="med_gas_l-P2_retract" joint2="knee_angle_l" polycoef="0 0.000264442 -0.00671382 -0.0149499 -0.00491136" solref="-40000 -250" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>

@@ -72,7 +72,9 @@ class BuildOptions:
     warmstart: bool = False
     contact_solref: tuple[float, float] = (0.01, 1.0)
     contact_solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
-    coupling_solref: tuple[float, float] = (0.01, 1.0)
+    #: direct stiffness and damping (negative solref, 1/s^2 and 1/s): twice as stiff as the stiffest
+    #: time-constant form (0.01 s, refsafe at timestep 0.005); stable while k dt^2 < 4 - 2 b dt
+    coupling_solref: tuple[float, float] = (-40000.0, -250.0)
     coupling_solimp: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
     coupling_degree: int = 4
     #: coordinate-driven translations of a one-hinge joint (the knee): "pivot" moves the hinge axis to a
