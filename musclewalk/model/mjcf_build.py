@@ -8,11 +8,18 @@ over unchanged. How each OpenSim feature is represented (see also ``assets/muscu
   then hinge joints for the rotation axes in order (body-fixed sequence, as OpenSim composes them). Joints
   are named after their OpenSim coordinate. Locked coordinates get no joint: their value is folded into the
   body frame (a leading rotation) or must be zero. Unclamped coordinates are unlimited, as in OpenSim.
-* A translation that is a function of a coordinate (the knee's SimmSplines) becomes a slide joint named
+* Translations that are functions of the joint's only free rotation (the knee's SimmSplines) are folded into
+  the hinge: it turns about a fixed pivot fitted to them (``coupled_translations="pivot"``, no extra degree
+  of freedom; :func:`fit_pivot`). Otherwise (``"slides"``) each becomes a slide joint named
   ``<coordinate>_<axis name>`` coupled to the coordinate by a joint equality (quartic fit of the spline).
-* A MovingPathPoint becomes a massless child body (named after the point) carrying a site, moved by slide
-  joints that are coupled the same way. The slides get armature so the coupling stays well conditioned; the
-  inertia this adds to the knee is ``armature * (d location / dq)^2``, below 1e-3 kg m^2.
+* A MovingPathPoint becomes a massless child body (named after the point) carrying a site. If it moves in a
+  plane with one coordinate (``moving_points="hinge"``), the body turns about a hinge ``<point>_angle`` at
+  the centre of the circle fitted to the path, the angle coupled to the coordinate; otherwise slide joints
+  coupled the same way move it. On a pivoted body the path is fitted through the pivot approximation (where
+  the OpenSim point lies relative to the parent), so the error of the pivot does not reach these points.
+  The joints get armature so the coupling stays well conditioned (hinges ``armature * radius^2``, the same
+  effective mass at the site); the inertia this adds to the knee is ``armature * (d site / dq)^2``, up to
+  about 3e-3 kg m^2 per point near full extension.
 * A ConditionalPathPoint becomes a moving site too (``conditional_points="retract"``): coupled to its
   coordinate, it sits on the OpenSim point where the condition holds and retracts onto the straight line
   between its neighbours where it does not, so it stops bending the path, as the dropped point does in

@@ -61,7 +61,7 @@ def test_walking_range_rmse_at_most_3_mm(walking):
 def test_full_range_reported_and_bounded(model3d):
     full = rmse_table(model3d, FULL_DEG)
     arms = np.array([v[1] for v in full.values()])
-    # measured: mean 0.55 mm, worst 4.9 mm (rect_fem in deep flexion); MyoConverter reports 2.6-9.8 mm mean
+    # measured: mean 0.82 mm, worst 4.0 mm (rect_fem in deep flexion); MyoConverter reports 2.6-9.8 mm mean
     assert arms.mean() < 1e-3
     assert arms.max() < 6e-3
 
