@@ -75,3 +75,17 @@ def test_coordinate_limit_force_is_a_deadband_spring(model3d):
         # the tendon's spring is the only passive force on the knee coordinate itself
         assert model3d.tendon_stiffness[tendon] == pytest.approx(k, rel=1e-5)
         assert d.qfrc_passive[dof] == pytest.approx(expect, rel=1e-5, abs=1e-9)
+
+
+def test_knee_pivot_follows_the_opensim_tibia_over_the_walking_range(osim3d, model3d):
+    """The knee translations folded into a fixed hinge pivot: tibia origin within 1.5 mm over -90..0 deg."""
+    from musclewalk.model.mjcf_build import fit_pivot
+
+    knee = next(j for j in osim3d.joints if j.name == "knee_r")
+    trans = [(np.asarray(ax.axis), ax.function) for ax in knee.spatial_transform
+             if isinstance(ax.function, SimmSpline)]
+    pivot, err = fit_pivot(trans, np.array([0.0, 0.0, 1.0]), math.radians(-90), 0.0)
+    assert err < 1.5e-3
+    np.testing.assert_allclose(model3d.joint("knee_angle_r").pos, pivot, rtol=0, atol=1e-6)
+    with pytest.raises(KeyError):
+        model3d.joint("knee_angle_r_translation1")
