@@ -1,0 +1,539 @@
+"""The one interface of the phase-1 encoders: z-scoring, batch encode/decode, and the saved artifact.
+
+Shapes: ``I`` = observation size (296 for Walk3D), ``Z`` = code size (``latent_dim``), ``n`` = batch size.
+
+Normalisation. ``fit`` computes per-dimension z-score statistics of the training set (mean and population std,
+in the observation's own units) and stores them with the encoder. Every method taking observations takes RAW
+observations and z-scores them internally. Dimensions whose training std is below ``config.std_floor`` (1e-6)
+are constant for the data at hand: their std is replaced by 1, so they are only centred -- a floor of 1e-6
+itself would turn float noise in such a column into huge inputs at test time.
+
+Decoding. ``decode`` / ``reconstruct`` return z-scored reconstructions by default (``raw=False``), the units the
+study reports reconstruction MSE in; ``raw=True`` maps them back to observation units.
+
+Artifact. ``save(dir)`` writes a directory, atomically (built in a hidden temporary sibling, then renamed into
+place, so an interrupted save or training run never leaves a half-written artifact at ``dir``)::
+
+    dir/artifact.json        kind, config, layout, env_id, input_dim, latent_dim, versions, metrics, history
+    dir/normalisation.npz    mean (I,), std (I,) float32, raw units; floor; constant (I,) bool
+    dir/weights.pt | pca.joblib
+
+``Encoder.load(dir, expected_layout=..., expected_input_dim=...)`` raises :class:`EncoderMismatchError` when
+the artifact was fitted on another observation layout or size. Layout blocks are compared on name, start, stop
+and units, and on per-element ``labels`` when both layouts carry them (the env's ``ObservationLayout`` does).
+"""
+
+from __future__ import annotations
+
+import abc
+import datetime as _dt
+import json
+import logging
+import os
+import shutil
+import tempfile
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, TypeVar
+
+import numpy as np
+import torch
+from torch import nn
+
+from musclewalk.encoders.config import EncoderConfig, config_from_dict, config_to_dict
+from musclewalk.encoders.metrics import ReconstructionStats, per_sample_mse
+from musclewalk.encoders.nets import Standardise, freeze
+
+logger = logging.getLogger(__name__)
+
+ARTIFACT_FILE = "artifact.json"
+NORMALISATION_FILE = "normalisation.npz"
+ARTIFACT_FORMAT = 1
+_CHUNK = 65536
+
+Block = dict[str, Any]
+"""One observation block: ``{"name": str, "start": int, "stop": int, "units": str}`` (``stop`` exclusive),
+optionally ``"labels": [str, ...]`` (one per element)."""
+_BLOCK_KEYS = ("name", "start", "stop", "units")
+Layout = list[Block]
+LayoutLike = Any
+"""What layout arguments accept: a list of block dicts (or block objects), or an object with ``to_list()``."""
+EpochCallback = Callable[[int, dict[str, float]], "bool | None"]
+"""``callback(epoch, logs)`` after each epoch (0-based); returning True stops training early."""
+
+E = TypeVar("E", bound="Encoder")
+
+
+class EncoderMismatchError(ValueError):
+    """An encoder artifact does not match the observations it is asked to encode (layout or size)."""
+
+
+# ----------------------------------------------------------------------------------------------- layouts
+
+
+def _block_dict(i: int, b: Any) -> Block:
+    get = b.__getitem__ if isinstance(b, Mapping) else lambda k: getattr(b, k)
+    try:
+        blk: Block = {"name": str(get("name")), "start": int(get("start")), "stop": int(get("stop"))}
+        blk["units"] = str(get("units"))
+    except (KeyError, AttributeError, TypeError, ValueError) as exc:
+        raise ValueError(f"layout block {i} ({b!r}) needs keys name, start, stop, units") from exc
+    if not 0 <= blk["start"] < blk["stop"]:
+        raise ValueError(f"layout block {i} {blk} needs 0 <= start < stop")
+    labels = b.get("labels") if isinstance(b, Mapping) else getattr(b, "labels", None)
+    if labels is not None:
+        blk["labels"] = [str(x) for x in labels]
+    return blk
+
+
+def canonical_layout(layout: Any) -> Layout:
+    """Plain, JSON-ready copy of an observation layout.
+
+    Accepts a sequence of blocks -- mappings or objects with attributes ``name``, ``start``, ``stop``, ``units``
+    and optionally ``labels`` (per-element names) -- or an object with ``to_list()`` (e.g. the env's
+    ``ObservationLayout``). Returns ``[{"name", "start", "stop", "units"[, "labels"]}, ...]``.
+    """
+    if hasattr(layout, "to_list"):
+        layout = layout.to_list()
+    return [_block_dict(i, b) for i, b in enumerate(layout)]
+
+
+def layout_size(layout: Any) -> int:
+    """Observation size a layout describes: the largest ``stop`` (0 for an empty layout)."""
+    return max((b["stop"] for b in canonical_layout(layout)), default=0)
+
+
+def _summary(b: Block | None) -> str:
+    if b is None:
+        return "<no block>"
+    return str({k: b[k] for k in _BLOCK_KEYS})
+
+
+def first_layout_difference(artifact: Layout, expected: Layout) -> str | None:
+    """Human-readable description of the first block where two canonical layouts differ, or None.
+
+    Blocks are compared on name, start, stop and units, and on their element labels when both carry labels.
+    """
+    for i in range(max(len(artifact), len(expected))):
+        a = artifact[i] if i < len(artifact) else None
+        e = expected[i] if i < len(expected) else None
+        detail = ""
+        if a is not None and e is not None and all(a[k] == e[k] for k in _BLOCK_KEYS):
+            la, le = a.get("labels"), e.get("labels")
+            if la is None or le is None or la == le:
+                continue
+            k = next((j for j, (x, y) in enumerate(zip(la, le)) if x != y), min(len(la), len(le)))
+            detail = (
+                f"; element labels differ at {k}: artifact {la[k] if k < len(la) else '<none>'!r}, "
+                f"expected {le[k] if k < len(le) else '<none>'!r}"
+            )
+        return (
+            f"block {i}: artifact has {_summary(a)}, expected {_summary(e)}{detail} "
+            f"(artifact {len(artifact)} blocks / {layout_size(artifact)} dims, "
+            f"expected {len(expected)} blocks / {layout_size(expected)} dims)"
+        )
+    return None
+
+
+def check_compatible(
+    where: str,
+    layout: Layout | None,
+    input_dim: int,
+    expected_layout: Any = None,
+    expected_input_dim: int | None = None,
+) -> None:
+    """Raise :class:`EncoderMismatchError` if an artifact (``layout``, ``input_dim``) does not match."""
+    if expected_input_dim is not None and int(expected_input_dim) != input_dim:
+        raise EncoderMismatchError(
+            f"encoder {where} takes {input_dim}-dim observations, expected {int(expected_input_dim)}-dim"
+        )
+    if expected_layout is not None:
+        exp = canonical_layout(expected_layout)
+        if layout is None:
+            raise EncoderMismatchError(
+                f"encoder {where} records no observation layout, expected {len(exp)} blocks / "
+                f"{layout_size(exp)} dims starting {exp[0] if exp else '<no block>'}"
+            )
+        diff = first_layout_difference(layout, exp)
+        if diff is not None:
+            raise EncoderMismatchError(f"encoder {where} was fitted on a different observation layout: {diff}")
+
+
+# ------------------------------------------------------------------------------------------ normalisation
+
+
+@dataclass(frozen=True)
+class Standardiser:
+    """Per-dimension z-scoring ``(x - mean) / std``.
+
+    Attributes:
+        mean: (I,) float32, training mean, raw units.
+        std: (I,) float32, training population std, raw units; 1.0 where ``constant``.
+        floor: stds below this were declared constant.
+        constant: (I,) bool, dimensions whose training std was below ``floor`` (only centred).
+    """
+
+    mean: np.ndarray
+    std: np.ndarray
+    floor: float
+    constant: np.ndarray
+
+    @classmethod
+    def fit(cls, X: np.ndarray, floor: float) -> Standardiser:
+        """Statistics of raw observations ``X`` (n, I), accumulated in float64."""
+        mean = np.mean(X, axis=0, dtype=np.float64)
+        std = np.std(X, axis=0, dtype=np.float64)
+        constant = std < floor
+        std = np.where(constant, 1.0, std)
+        return cls(mean.astype(np.float32), std.astype(np.float32), float(floor), constant)
+
+    @property
+    def size(self) -> int:
+        return int(self.mean.shape[0])
+
+    def apply(self, X: np.ndarray) -> np.ndarray:
+        """Raw (n, I) -> z-scored (n, I) float32."""
+        return ((np.asarray(X, dtype=np.float32) - self.mean) / self.std).astype(np.float32, copy=False)
+
+    def invert(self, Xn: np.ndarray) -> np.ndarray:
+        """Z-scored (n, I) -> raw units (n, I) float32."""
+        return (np.asarray(Xn, dtype=np.float32) * self.std + self.mean).astype(np.float32, copy=False)
+
+    def module(self) -> Standardise:
+        """The same map as a torch module (buffers, no parameters)."""
+        return Standardise(self.mean, self.std)
+
+    def save(self, path: Path) -> None:
+        np.savez(path, mean=self.mean, std=self.std, floor=np.float64(self.floor), constant=self.constant)
+
+    @classmethod
+    def load(cls, path: Path) -> Standardiser:
+        with np.load(path) as f:
+            return cls(
+                f["mean"].astype(np.float32), f["std"].astype(np.float32), float(f["floor"]), f["constant"].astype(bool)
+            )
+
+
+# ------------------------------------------------------------------------------------------------ helpers
+
+
+def as_observations(X: Any, name: str, n_cols: int | None = None) -> np.ndarray:
+    """``X`` as a C-contiguous float32 (n, n_cols) array, or a ValueError naming ``name``."""
+    arr = np.ascontiguousarray(X, dtype=np.float32)
+    if arr.ndim != 2:
+        raise ValueError(f"{name} must be a 2-D (n, dim) batch, got shape {arr.shape}")
+    if n_cols is not None and arr.shape[1] != n_cols:
+        raise EncoderMismatchError(f"{name} has {arr.shape[1]} columns, the encoder expects {n_cols}")
+    return arr
+
+
+def _run(net: nn.Module, arr: np.ndarray) -> np.ndarray:
+    """Apply a CPU float32 module to an (n, d) float32 array in chunks, without autograd."""
+    with torch.inference_mode():
+        if len(arr) <= _CHUNK:
+            return net(torch.from_numpy(arr)).numpy()
+        return np.concatenate([net(torch.from_numpy(arr[s : s + _CHUNK])).numpy() for s in range(0, len(arr), _CHUNK)])
+
+
+def atomic_write_dir(path: Path, write: Callable[[Path], None]) -> Path:
+    """Create directory ``path`` by calling ``write(tmp)`` on a hidden sibling, then renaming it into place.
+
+    An existing ``path`` is replaced only if it is empty or an encoder artifact (holds artifact.json); it is
+    moved aside first and deleted after the new one is in place. If anything fails or is interrupted, the
+    temporary directory is removed and ``path`` is left as it was (or, in the instant between the two renames,
+    the old artifact survives as ``.<name>.old-*`` next to it).
+    """
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir() or (any(path.iterdir()) and not (path / ARTIFACT_FILE).is_file()):
+            raise FileExistsError(f"{path} exists and is not an encoder artifact; refusing to replace it")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
+    try:
+        write(tmp)
+        for f in tmp.iterdir():
+            with open(f, "rb") as fh:
+                os.fsync(fh.fileno())
+        if path.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=path.parent))
+            os.replace(path, old / "artifact")
+            os.replace(tmp, path)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, path)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return path
+
+
+def _package_version() -> str | None:
+    import musclewalk
+
+    return getattr(musclewalk, "__version__", None)
+
+
+# ------------------------------------------------------------------------------------------------ encoder
+
+
+class Encoder(abc.ABC):
+    """Common interface of all phase-1 encoders (AE, VAE, PCA).
+
+    Construct with a config (``None``: the kind's defaults), optionally the observation ``layout`` (list of
+    blocks) and ``env_id`` they came from; both are recorded in the artifact and checked on load.
+
+    Subclasses implement :meth:`_fit_normalised`, :meth:`_code_net`, :meth:`_recon_net`, :meth:`_save_weights`
+    and :meth:`_load_weights`; everything else (z-scoring, batching, artifact, checks) lives here.
+    """
+
+    kind: ClassVar[str]
+    config_class: ClassVar[type]
+    weights_file: ClassVar[str]
+
+    def __init__(
+        self,
+        config: EncoderConfig | None = None,
+        *,
+        layout: LayoutLike | None = None,
+        env_id: str | None = None,
+    ) -> None:
+        config = self.config_class() if config is None else config
+        if type(config) is not self.config_class:
+            raise TypeError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
+        self.config = config
+        self.layout: Layout | None = None if layout is None else canonical_layout(layout)
+        self.env_id = env_id
+        self.standardiser: Standardiser | None = None
+        self.history: dict[str, list[float]] = {}
+        self.metrics: dict[str, Any] = {}
+        self._input_dim: int | None = None
+        self._pipeline: nn.Module | None = None
+        self._decoder: nn.Module | None = None
+
+    # -- sizes ------------------------------------------------------------------------------------------
+
+    @property
+    def latent_dim(self) -> int:
+        """Code size Z."""
+        return int(self.config.latent_dim)
+
+    @property
+    def input_dim(self) -> int:
+        """Observation size I (known once fitted or loaded)."""
+        if self._input_dim is None:
+            raise RuntimeError(f"{type(self).__name__} is not fitted")
+        return self._input_dim
+
+    @property
+    def is_fitted(self) -> bool:
+        return self._input_dim is not None
+
+    def _require_fitted(self) -> Standardiser:
+        if self.standardiser is None or self._input_dim is None:
+            raise RuntimeError(f"{type(self).__name__} is not fitted; call fit() or load()")
+        return self.standardiser
+
+    # -- subclass hooks ---------------------------------------------------------------------------------
+
+    @abc.abstractmethod
+    def _fit_normalised(self, Xn: np.ndarray, Xn_val: np.ndarray | None, callback: EpochCallback | None) -> None:
+        """Fit on z-scored float32 data (n, I); set ``self.history``."""
+
+    @abc.abstractmethod
+    def _code_net(self) -> nn.Module:
+        """Module mapping z-scored (n, I) to codes (n, Z)."""
+
+    @abc.abstractmethod
+    def _recon_net(self) -> nn.Module:
+        """Module mapping codes (n, Z) to z-scored reconstructions (n, I)."""
+
+    @abc.abstractmethod
+    def _save_weights(self, directory: Path) -> None:
+        """Write the fitted weights into ``directory / self.weights_file``."""
+
+    @abc.abstractmethod
+    def _load_weights(self, directory: Path) -> None:
+        """Read the weights written by :meth:`_save_weights` (config and input_dim are already set)."""
+
+    # -- fitting ----------------------------------------------------------------------------------------
+
+    def fit(
+        self: E, X_train: np.ndarray, X_val: np.ndarray | None = None, *, callback: EpochCallback | None = None
+    ) -> E:
+        """Fit z-score statistics and the encoder on raw observations.
+
+        Args:
+            X_train: (n, I) raw observations.
+            X_val: optional (m, I) held-out observations: per-epoch validation loss and final metrics.
+            callback: ``callback(epoch, logs) -> bool | None`` after every epoch (neural kinds); True stops.
+
+        Returns:
+            self. ``self.metrics["train"]`` (and ``["val"]``) hold reconstruction MSE mean/std, z-scored units.
+        """
+        X = as_observations(X_train, "X_train")
+        n, dim = X.shape
+        if self.layout is not None and layout_size(self.layout) != dim:
+            raise EncoderMismatchError(
+                f"layout describes {layout_size(self.layout)} dims but X_train has {dim} columns"
+            )
+        if self.latent_dim > dim:
+            raise ValueError(f"latent_dim {self.latent_dim} exceeds the input size {dim} (encoders are undercomplete)")
+        if not np.isfinite(X).all():
+            raise ValueError("X_train contains NaN or infinite values")
+        Xv = None
+        if X_val is not None:
+            Xv = as_observations(X_val, "X_val", dim)
+            if not np.isfinite(Xv).all():
+                raise ValueError("X_val contains NaN or infinite values")
+        st = Standardiser.fit(X, self.config.std_floor)
+        if st.constant.any():
+            logger.info("%d of %d observation dims are constant in the training set", int(st.constant.sum()), dim)
+        self.standardiser, self._input_dim = st, dim
+        self._pipeline = self._decoder = None
+        self.history, self.metrics = {}, {}
+        Xn = st.apply(X)
+        Xvn = None if Xv is None else st.apply(Xv)
+        self._fit_normalised(Xn, Xvn, callback)
+        self._pipeline = self._decoder = None
+        self.metrics["train"] = ReconstructionStats.from_errors(self._errors_normalised(Xn)).as_dict()
+        if Xvn is not None:
+            self.metrics["val"] = ReconstructionStats.from_errors(self._errors_normalised(Xvn)).as_dict()
+        return self
+
+    # -- inference --------------------------------------------------------------------------------------
+
+    def torch_module(self) -> nn.Module:
+        """Frozen CPU float32 module raw (n, I) -> codes (n, Z): z-scoring then the code network.
+
+        No parameter requires grad, it stays in eval mode, and it contains no ``nn.Linear`` (see
+        :class:`~musclewalk.encoders.nets.FrozenLinear`). A new copy on every call.
+        """
+        st = self._require_fitted()
+        return freeze(nn.Sequential(st.module(), self._code_net()))
+
+    def _encoder_pipeline(self) -> nn.Module:
+        if self._pipeline is None:
+            self._pipeline = self.torch_module()
+        return self._pipeline
+
+    def _decoder_net(self) -> nn.Module:
+        if self._decoder is None:
+            self._require_fitted()
+            self._decoder = freeze(self._recon_net())
+        return self._decoder
+
+    def normalise(self, X: np.ndarray) -> np.ndarray:
+        """Raw (n, I) -> z-scored (n, I) float32."""
+        return self._require_fitted().apply(as_observations(X, "X", self.input_dim))
+
+    def denormalise(self, Xn: np.ndarray) -> np.ndarray:
+        """Z-scored (n, I) -> raw (n, I) float32."""
+        return self._require_fitted().invert(as_observations(Xn, "Xn", self.input_dim))
+
+    def encode(self, X: np.ndarray) -> np.ndarray:
+        """Codes of raw observations: (n, I) -> (n, Z) float32. VAE: the posterior mean."""
+        self._require_fitted()
+        return _run(self._encoder_pipeline(), as_observations(X, "X", self.input_dim))
+
+    def decode(self, Z: np.ndarray, *, raw: bool = False) -> np.ndarray:
+        """Reconstructions of codes: (n, Z) -> (n, I) float32, z-scored (default) or raw units (``raw=True``)."""
+        self._require_fitted()
+        Xn = _run(self._decoder_net(), as_observations(Z, "Z", self.latent_dim))
+        return self.standardiser.invert(Xn) if raw else Xn  # type: ignore[union-attr]
+
+    def reconstruct(self, X: np.ndarray, *, raw: bool = False) -> np.ndarray:
+        """``decode(encode(X))``: raw (n, I) -> (n, I) float32, z-scored (default) or raw units."""
+        return self.decode(self.encode(X), raw=raw)
+
+    def _errors_normalised(self, Xn: np.ndarray) -> np.ndarray:
+        code = _run(freeze(self._code_net()), Xn)
+        return per_sample_mse(Xn, _run(self._decoder_net(), code))
+
+    def reconstruction_errors(self, X: np.ndarray) -> np.ndarray:
+        """Per-sample reconstruction MSE of raw observations (n, I) -> (n,) float64, z-scored units."""
+        return per_sample_mse(self.normalise(X), self.reconstruct(X))
+
+    def evaluate(self, X: np.ndarray, split: str = "test") -> ReconstructionStats:
+        """Reconstruction MSE mean/std on raw ``X`` (n, I); recorded in ``metrics[split]`` (saved with the
+        artifact by a later :meth:`save`)."""
+        stats = ReconstructionStats.from_errors(self.reconstruction_errors(X))
+        self.metrics[split] = stats.as_dict()
+        return stats
+
+    # -- artifact ---------------------------------------------------------------------------------------
+
+    def artifact_metadata(self) -> dict[str, Any]:
+        """The content of artifact.json."""
+        import sklearn
+
+        return {
+            "format": ARTIFACT_FORMAT,
+            "kind": self.kind,
+            "config": config_to_dict(self.config),
+            "layout": self.layout,
+            "env_id": self.env_id,
+            "input_dim": self.input_dim,
+            "latent_dim": self.latent_dim,
+            "package_version": _package_version(),
+            "versions": {"torch": torch.__version__, "sklearn": sklearn.__version__, "numpy": np.__version__},
+            "files": {"weights": self.weights_file, "normalisation": NORMALISATION_FILE},
+            "metrics": self.metrics,
+            "history": self.history,
+            "saved_at": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        }
+
+    def save(self, directory: str | os.PathLike[str]) -> Path:
+        """Write the artifact directory atomically (see module docstring); returns its path."""
+        st = self._require_fitted()
+        meta = self.artifact_metadata()
+
+        def write(tmp: Path) -> None:
+            self._save_weights(tmp)
+            st.save(tmp / NORMALISATION_FILE)
+            (tmp / ARTIFACT_FILE).write_text(json.dumps(meta, indent=1) + "\n")
+
+        return atomic_write_dir(Path(directory), write)
+
+    @classmethod
+    def load(
+        cls,
+        directory: str | os.PathLike[str],
+        expected_layout: LayoutLike | None = None,
+        expected_input_dim: int | None = None,
+    ) -> Encoder:
+        """Load an artifact written by :meth:`save`.
+
+        Called on ``Encoder`` it returns whichever kind the artifact holds; on a subclass, the artifact must be
+        of that kind. Raises :class:`EncoderMismatchError` if ``expected_layout`` (list of blocks) or
+        ``expected_input_dim`` do not match what the encoder was fitted on, before any weights are read.
+        Note: PCA weights are a joblib pickle; load only artifacts you trust.
+        """
+        from musclewalk.encoders.registry import encoder_class
+
+        directory = Path(directory)
+        meta_path = directory / ARTIFACT_FILE
+        if not meta_path.is_file():
+            raise FileNotFoundError(f"no encoder artifact at {directory} (missing {ARTIFACT_FILE})")
+        meta = json.loads(meta_path.read_text())
+        if meta.get("format") != ARTIFACT_FORMAT:
+            raise ValueError(f"{meta_path}: unsupported artifact format {meta.get('format')!r}")
+        target = encoder_class(meta["kind"])
+        if cls is not Encoder and not issubclass(target, cls):
+            raise TypeError(f"{directory} holds a {meta['kind']!r} encoder, not {cls.kind!r}")
+        layout = None if meta.get("layout") is None else canonical_layout(meta["layout"])
+        input_dim = int(meta["input_dim"])
+        check_compatible(f"at {directory}", layout, input_dim, expected_layout, expected_input_dim)
+        enc = target(config_from_dict(target.config_class, meta["config"]), layout=layout, env_id=meta.get("env_id"))
+        st = Standardiser.load(directory / NORMALISATION_FILE)
+        if st.size != input_dim:
+            raise ValueError(f"{directory}: normalisation has {st.size} dims, artifact.json says {input_dim}")
+        enc.standardiser, enc._input_dim = st, input_dim
+        enc.history = meta.get("history", {})
+        enc.metrics = meta.get("metrics", {})
+        enc._load_weights(directory)
+        return enc
+
+    def __repr__(self) -> str:
+        size = f"{self._input_dim}->{self.latent_dim}" if self.is_fitted else f"?->{self.latent_dim}, unfitted"
+        return f"{type(self).__name__}({size}, env_id={self.env_id!r})"

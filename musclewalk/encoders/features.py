@@ -1,0 +1,68 @@
+"""Phase 2 plumbing: a frozen phase-1 encoder as a stable-baselines3 features extractor.
+
+    PPO("MlpPolicy", env, policy_kwargs=dict(features_extractor_class=FrozenEncoderExtractor,
+                                             features_extractor_kwargs=dict(encoder_dir="runs/ae66")))
+
+The extractor loads the artifact at ``encoder_dir`` when the policy is built -- also when a saved PPO model is
+loaded, so the directory must still exist then (the extractor's weights are part of the policy state_dict and are
+restored from the zip afterwards). Observations (batch, I) in raw units -> codes (batch, Z), ``features_dim = Z``.
+
+Isolation: the network is z-scoring followed by the code network with every ``nn.Linear`` replaced by a
+``FrozenLinear`` whose parameters have ``requires_grad=False``, locked in eval mode. No gradient reaches it, an
+optimiser step leaves it unchanged (its ``.grad`` stays None), and SB3's ``ortho_init`` -- which re-initialises
+every ``nn.Linear`` inside the features extractor -- cannot overwrite the trained weights.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import gymnasium as gym
+import torch
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+from musclewalk.encoders.base import EncoderMismatchError, LayoutLike
+from musclewalk.encoders.registry import load_encoder
+
+
+class FrozenEncoderExtractor(BaseFeaturesExtractor):
+    """SB3 features extractor applying a loaded, frozen encoder to flat Box observations.
+
+    Args:
+        observation_space: 1-D ``Box`` of size I (must equal the encoder's input size).
+        encoder_dir: path of an encoder artifact (see :meth:`Encoder.save`); kept as a string so policy kwargs
+            stay trivially picklable.
+        expected_layout: optional observation layout (list of blocks) the artifact must have been fitted on.
+    """
+
+    def __init__(
+        self,
+        observation_space: gym.Space,
+        encoder_dir: str | os.PathLike[str],
+        expected_layout: LayoutLike | None = None,
+    ) -> None:
+        if not isinstance(observation_space, gym.spaces.Box) or len(observation_space.shape) != 1:
+            raise EncoderMismatchError(
+                f"FrozenEncoderExtractor needs a 1-D Box observation space, got {observation_space}"
+            )
+        enc = load_encoder(encoder_dir, expected_layout=expected_layout, expected_input_dim=observation_space.shape[0])
+        super().__init__(observation_space, features_dim=enc.latent_dim)
+        self.encoder_dir = str(encoder_dir)
+        self.kind = enc.kind
+        self.env_id = enc.env_id
+        self.encoder = enc.torch_module()
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """(batch, I) raw observations -> (batch, Z) codes."""
+        return self.encoder(observations.float())
+
+
+def frozen_encoder_policy_kwargs(encoder_dir: str | os.PathLike[str], **extra: Any) -> dict[str, Any]:
+    """``policy_kwargs`` for an SB3 policy using :class:`FrozenEncoderExtractor` on ``encoder_dir``; ``extra``
+    entries (e.g. ``net_arch``) are merged in."""
+    return {
+        "features_extractor_class": FrozenEncoderExtractor,
+        "features_extractor_kwargs": {"encoder_dir": str(encoder_dir)},
+        **extra,
+    }
