@@ -156,28 +156,41 @@ class WalkPhysics:
         jp, jv = L["joint_pos"], L["joint_vel"]
         self._const_idx = np.concatenate([jp.start + np.flatnonzero(~free), jv.start + np.flatnonzero(~free)])
         self._const_val = np.concatenate([locked[~free], np.zeros(int((~free).sum()))])
-        # Euler angles from xmat entries (5, n_bodies): R12, R22, R02, R01, R00
-        self._rot_idx = buf.at("xmat", 9 * ids[None, :] + np.array([5, 8, 2, 1, 0])[:, None])
-        self._rot = L["body_pos_rot"].slice
+        # Euler angles from xmat entries (5, n_bodies): R12, R01, R22, R00, R02
+        self._rot_idx = buf.at("xmat", 9 * ids[None, :] + np.array([5, 1, 8, 0, 2])[:, None])
         # fibre state from the musculotendon state (3, nu)
         self._mtu_idx = np.stack([buf.at("actuator_length", np.arange(nu)), buf.at("actuator_velocity", np.arange(nu)),
                                   buf.at("actuator_force", np.arange(nu))])
-        self._fiber = slice(L["muscle_fiber_force"].start, L["muscle_fiber_velocity"].stop)
         mp = self.muscle_parameters
         self._lts, self._width, self._eps = mp.tendon_slack_length, mp.fiber_width, 1e-6 * mp.optimal_fiber_length
         # ground reaction: per foot the contact sensor's (force, torque, centroid), force on the ground; the
-        # moment about the COM is -(torque + (centroid - com) x force). Gathered pre-permuted (8, 2, 3):
-        # force, torque, centroid[P], com[P], force[Q], centroid[Q], com[Q], force[P] with P, Q the cyclic shifts.
+        # moment about the COM is -(torque + (centroid - com) x force). Gathered pre-permuted, shape (8, 2, 3):
+        # force, torque, centroid[P], centroid[Q], com[P], com[Q], force[Q], force[P] (P, Q: cyclic shifts).
         P, Q = np.array([1, 2, 0]), np.array([2, 0, 1])
         sens = [m.sensor(f"musclewalk_grf_{s}").adr[0] for s in "rl"]
         com = buf.at("subtree_com", 3 * self._pelvis + np.arange(3))
         rows = []
-        for part, perm in (("f", xyz), ("t", xyz), ("c", P), ("com", P), ("f", Q), ("c", Q), ("com", Q), ("f", P)):
+        for part, perm in (("f", xyz), ("t", xyz), ("c", P), ("c", Q), ("com", P), ("com", Q), ("f", Q), ("f", P)):
             off = {"f": 0, "t": 3, "c": 6}.get(part, 0)
             rows.append([com[perm] if part == "com" else buf.at("sensordata", a + off + perm) for a in sens])
         self._grf_idx = np.array(rows, dtype=np.intp)
+        # preallocated work arrays and their views (so observation() allocates only its result)
+        self._obs = np.zeros(L.size)
+        self._rot_work = np.zeros(self._rot_idx.shape)
+        self._mtu_work = np.zeros(self._mtu_idx.shape)
+        self._grf_work = np.zeros(self._grf_idx.shape)
+        self._x = np.zeros(nu)
+        w = self._rot_work
+        self._rot_views = (w[:2], w[2:4], w[4])
+        self._mtu_views = (self._mtu_work[0], self._mtu_work[1], self._mtu_work[2])
+        gw = self._grf_work
+        self._grf_views = (gw[:2], gw[2:4], gw[4:6], gw[6:8], gw[1], gw[2], gw[3])
+        rot_t = self._obs[L["body_pos_rot"].slice].reshape(-1, 3).T  # (3, n_bodies) view
+        self._euler_ac, self._euler_b = rot_t[::2], rot_t[1]
+        fib = self._obs[L["muscle_fiber_force"].start:L["muscle_fiber_velocity"].stop].reshape(3, nu)
+        self._fib_force, self._fib_length, self._fib_velocity = fib[0], fib[1], fib[2]
         g = L["foot_r_force"].start
-        self._grf_view = slice(g, g + 12)
+        self._grf_out = self._obs[g:g + 12].reshape(2, 2, 3).transpose(1, 0, 2)  # (force|moment, foot, xyz)
         # pelvis-relative horizontal positions: x and z of body_pos, mass_center_pos, pelvis_tx and pelvis_tz
         rel_x = [L["body_pos"].start + 3 * k for k in range(len(bodies))] + [L["mass_center_pos"].start,
                                                                             L.index("joint_pos", "pelvis_tx")]
@@ -187,7 +200,6 @@ class WalkPhysics:
         px, pz = buf.at("xpos", 3 * self._pelvis), buf.at("xpos", 3 * self._pelvis + 2)
         self._rel_src = np.array([px] * len(rel_x) + [pz] * len(rel_z), dtype=np.intp)
         self._coord_start = jp.start
-        self._blowups = 0
 
     # -- state ---------------------------------------------------------------------------------------
     @property
@@ -213,74 +225,76 @@ class WalkPhysics:
             lowest = float(np.min(d.geom_xpos[self._spheres, 1] - m.geom_size[self._spheres, 0]))
             d.qpos[self._pelvis_ty_qadr] += clearance - lowest
         mujoco.mj_forward(m, d)
-        self._blowups = self._blowup_count()
 
     def step(self, ctrl: FloatArray, n_substeps: int) -> bool:
-        """Hold excitations ``ctrl`` (shape ``(nu,)``, in [0, 1]) for ``n_substeps`` physics steps.
+        """Hold excitations ``ctrl`` (shape ``(nu,)``; clipped to [0, 1]) for ``n_substeps`` physics steps.
 
         Returns:
-            True if MuJoCo reported a blow-up (bad qpos / qvel / qacc; it then resets the state itself).
+            True if MuJoCo reported a blow-up (bad qpos / qvel / qacc). MuJoCo then resets the state itself
+            (time goes back to 0), which is how it is detected without reading the warning counters.
         """
         m, d = self.model, self.data
-        d.ctrl[:] = ctrl
+        t = d.time
+        np.minimum(np.maximum(ctrl, 0.0), 1.0, out=d.ctrl)  # = np.clip, at half its call overhead
         mujoco.mj_step2(m, d)
         for _ in range(n_substeps - 1):
             mujoco.mj_step1(m, d)
             mujoco.mj_step2(m, d)
         mujoco.mj_step1(m, d)
         mujoco.mj_fwdActuation(m, d)
-        n = self._blowup_count()
-        blew_up = n != self._blowups
-        self._blowups = n
-        return blew_up
-
-    def _blowup_count(self) -> int:
-        w = self.data.warning
-        return int(sum(w[k].number for k in _BLOWUP_WARNINGS))
+        return d.time <= t
 
     # -- read-outs -------------------------------------------------------------------------------------
     def coordinate_values(self) -> FloatArray:
         """OpenSim coordinate values, shape ``(17,)``, rad / m (locked ones at their values)."""
-        return self.observation(absolute_positions=True)[self.layout["joint_pos"].slice]
+        return self.observation(absolute_positions=True)[self.layout["joint_pos"].slice].copy()
 
     def coordinate_speeds(self) -> FloatArray:
         """OpenSim coordinate speeds, shape ``(17,)``, rad/s / m/s (0 for locked ones)."""
-        return self.observation()[self.layout["joint_vel"].slice]
+        return self.observation()[self.layout["joint_vel"].slice].copy()
 
     def pelvis_height(self) -> float:
         """Height of the pelvis origin above the ground (m)."""
         return float(self.data.xpos[self._pelvis, 1])
 
     def observation(self, absolute_positions: bool = False) -> FloatArray:
-        """The observation vector in :attr:`layout` order, shape ``(296,)``, float64 (units per block)."""
+        """The observation vector in :attr:`layout` order, shape ``(296,)``, float64 (units per block).
+
+        Returns a view of an internal buffer that the next call overwrites: copy it to keep it.
+        """
         flat = self._buf.flat
-        obs = flat[self._obs_idx]
+        obs = self._obs
+        obs[:] = flat[self._obs_idx]
         obs[self._const_idx] = self._const_val
-        r = flat[self._rot_idx]
-        e = obs[self._rot].reshape(-1, 3)
-        np.negative(r[0], out=r[0])
-        np.negative(r[3], out=r[3])
-        np.arctan2(r[0], r[1], out=e[:, 0])
-        np.arcsin(np.clip(r[2], -1.0, 1.0, out=r[2]), out=e[:, 1])
-        np.arctan2(r[3], r[4], out=e[:, 2])
-        mtu = flat[self._mtu_idx]
-        f = obs[self._fiber].reshape(3, -1)  # force, length, velocity
-        x = np.maximum(mtu[0] - self._lts, self._eps)
-        np.hypot(x, self._width, out=f[1])
-        x /= f[1]  # cos(pennation)
-        np.multiply(x, mtu[1], out=f[2])
-        np.divide(mtu[2], x, out=f[0])
-        np.negative(f[0], out=f[0])
-        g = flat[self._grf_idx]
-        out = obs[self._grf_view].reshape(2, 6)
-        np.negative(g[0], out=out[:, :3])
-        g[2] -= g[3]
-        g[5] -= g[6]
-        g[2] *= g[4]
-        g[5] *= g[7]
-        g[1] += g[2]
-        g[1] -= g[5]
-        np.negative(g[1], out=out[:, 3:])
+        # body-fixed XYZ Euler angles: a = atan2(-R12, R22), b = asin(R02), c = atan2(-R01, R00)
+        w = self._rot_work
+        w[:] = flat[self._rot_idx]
+        r_num, r_den, r_sin = self._rot_views
+        np.negative(r_num, out=r_num)
+        np.arctan2(r_num, r_den, out=self._euler_ac)
+        np.clip(r_sin, -1.0, 1.0, out=r_sin)
+        np.arcsin(r_sin, out=self._euler_b)
+        # fibre state (musclewalk.model.fiber.fiber_state, inlined)
+        mtu = self._mtu_work
+        mtu[:] = flat[self._mtu_idx]
+        length, velocity, force = self._mtu_views
+        x = self._x
+        np.subtract(length, self._lts, out=x)
+        np.maximum(x, self._eps, out=x)
+        np.hypot(x, self._width, out=self._fib_length)
+        x /= self._fib_length  # cos(pennation)
+        np.multiply(x, velocity, out=self._fib_velocity)
+        np.divide(force, x, out=self._fib_force)
+        np.negative(self._fib_force, out=self._fib_force)
+        # ground reaction forces and their moments about the COM
+        g = self._grf_work
+        g[:] = flat[self._grf_idx]
+        ft, lever, com, fqp, torque, cross_p, cross_q = self._grf_views
+        lever -= com
+        lever *= fqp
+        torque += cross_p
+        torque -= cross_q
+        np.negative(ft, out=self._grf_out)
         if not absolute_positions:
             obs[self._rel_idx] -= flat[self._rel_src]
         return obs

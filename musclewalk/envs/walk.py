@@ -6,6 +6,7 @@ defaults in :class:`musclewalk.envs.config.WalkConfig`; this module joins them i
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -203,14 +204,14 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if a.shape != self._action_shape:
             raise ValueError(f"action must have shape {self._action_shape} (one excitation per muscle), "
                              f"got {a.shape}")
-        if np.isnan(a.sum()):
+        if np.isnan(a.sum()) and np.isnan(a).any():
             raise ValueError(f"action contains NaN at muscle index {int(np.flatnonzero(np.isnan(a))[0])}")
         p = self.physics
-        blew_up = p.step(np.clip(a, 0.0, 1.0), self.n_substeps)
+        blew_up = p.step(a, self.n_substeps)
         self._steps += 1
         obs64 = p.observation(self.config.absolute_positions)
         obs = obs64.astype(np.float32)
-        if blew_up or not np.isfinite(obs64.sum()):
+        if blew_up or not math.isfinite(obs64.sum()):
             info = {"sim_unstable": True, "time": self._steps * self.dt, "phase": self._phase(),
                     "reward_imitation": 0.0, "reward_goal": 0.0, "reward_effort": 0.0}
             return self._last_obs.copy(), 0.0, False, True, info

@@ -135,7 +135,7 @@ def test_linear_momentum_balance():
     L = p.layout
     M, dt, g = model.body_mass.sum(), model.opt.timestep, model.opt.gravity
     p.reset()
-    P0 = M * p.observation()[L["mass_center_vel"].slice]
+    P0 = M * p.observation()[L["mass_center_vel"].slice]  # (a new array)
     impulse, load = np.zeros(3), 0.0
     for _ in range(200):
         p.step(np.full(model.nu, 0.2), 1)
@@ -152,7 +152,7 @@ def test_relative_positions_subtract_the_pelvis(physics):
     p = physics
     _walk_a_little(p)
     L = p.layout
-    a, r = p.observation(absolute_positions=True), p.observation()
+    a, r = p.observation(absolute_positions=True).copy(), p.observation().copy()
     px, pz = p.data.xpos[p.model.body("pelvis").id][[0, 2]]
     assert r[L.index("body_pos", "pelvis.x")] == 0.0 and r[L.index("joint_pos", "pelvis_tx")] == pytest.approx(0)
     np.testing.assert_allclose(r[L.index("body_pos", "head.x")], a[L.index("body_pos", "head.x")] - px)
