@@ -3,20 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import sys
 from collections.abc import Sequence
 
 if "DISPLAY" not in os.environ:  # offscreen rendering on a headless machine; must precede importing mujoco
     os.environ.setdefault("MUJOCO_GL", "egl")
-
-
-def _add_config_args(p: argparse.ArgumentParser, cls: type) -> None:
-    """Expose a config dataclass's fields as ``--name`` options (defaults from the dataclass)."""
-    for f in dataclasses.fields(cls):
-        p.add_argument(f"--{f.name.replace('_', '-')}", dest=f.name, type=type(f.default), default=f.default,
-                       help=f"(default: {f.default})")
 
 
 def _cmd_model_build(a: argparse.Namespace) -> int:
@@ -53,9 +45,10 @@ def _cmd_model_render(a: argparse.Namespace) -> int:
 
 
 def _cmd_demo(a: argparse.Namespace) -> int:
+    from musclewalk.configs import dataclass_from_namespace
     from musclewalk.demo import DemoConfig, run_demo
 
-    cfg = DemoConfig(**{f.name: getattr(a, f.name) for f in dataclasses.fields(DemoConfig)})
+    cfg = dataclass_from_namespace(DemoConfig, a)
     report = run_demo(cfg)
     print(report.read_text())
     print(f"report written to {report}")
@@ -91,6 +84,7 @@ def _cmd_motion_convert(a: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from musclewalk import __version__
+    from musclewalk.configs import add_dataclass_arguments
     from musclewalk.demo import DemoConfig
 
     p = argparse.ArgumentParser(prog="musclewalk", description=__doc__)
@@ -113,7 +107,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=_cmd_model_render)
 
     d = sub.add_parser("demo", help="small end-to-end run on the embedded model and data")
-    _add_config_args(d, DemoConfig)
+    add_dataclass_arguments(d, DemoConfig)
     d.set_defaults(func=_cmd_demo)
 
     motion = sub.add_parser("motion", help="reference-motion files")
@@ -130,6 +124,20 @@ def build_parser() -> argparse.ArgumentParser:
     mc.add_argument("--out", required=True, help=".mot file to write")
     mc.add_argument("--fps", type=float, default=120.0, help="frame rate in Hz (default 120, the CMU rate)")
     mc.set_defaults(func=_cmd_motion_convert)
+
+    # Each group's commands live next to the code they drive; those modules import heavy packages (torch, SB3)
+    # inside their handlers only, so that building the parser stays fast.
+    from musclewalk.data.commands import add_see_commands
+    from musclewalk.evaluation.commands import add_act_evaluation_commands, add_compare_command
+    from musclewalk.training.commands import add_act_training_commands
+
+    see = sub.add_parser("see", help="phase 1, learn to see: observation datasets and encoders")
+    add_see_commands(see.add_subparsers(dest="see_command", required=True))
+    act = sub.add_parser("act", help="phase 2, learn to act: PPO training, evaluation, rendering")
+    act_sub = act.add_subparsers(dest="act_command", required=True)
+    add_act_training_commands(act_sub)
+    add_act_evaluation_commands(act_sub)
+    add_compare_command(sub)
     return p
 
 

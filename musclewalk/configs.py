@@ -1,0 +1,146 @@
+"""Typed config dataclasses on the command line and on disk, and atomic file writes.
+
+One dataclass per job is the single source of its defaults and of its CLI help (cleanrl style):
+:func:`add_dataclass_arguments` exposes every field as ``--field-name``; :func:`dataclass_from_namespace`
+builds the instance back; :func:`save_config` writes the resolved config next to an artifact.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import tempfile
+import types
+import typing
+from pathlib import Path
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename: a reader never
+    sees a partial file, and a crash leaves the old file (or none)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    return atomic_write_bytes(path, text.encode())
+
+
+def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> Path:
+    return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
+
+
+def _json_default(o: Any) -> Any:
+    if dataclasses.is_dataclass(o) and not isinstance(o, type):
+        return dataclasses.asdict(o)
+    if isinstance(o, Path):
+        return str(o)
+    if hasattr(o, "tolist"):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def _field_type(cls: type, f: dataclasses.Field[Any]) -> Any:
+    hints = typing.get_type_hints(cls)
+    return hints.get(f.name, str)
+
+
+def _unwrap_optional(tp: Any) -> tuple[Any, bool]:
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if len(args) == 1:
+            return args[0], True
+    return tp, False
+
+
+def _parse_none(conv: Any) -> Any:
+    def parse(text: str) -> Any:
+        return None if text.lower() in ("none", "null", "") else conv(text)
+
+    parse.__name__ = getattr(conv, "__name__", "value")
+    return parse
+
+
+def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, *, skip: tuple[str, ...] = (),
+                            prefix: str = "") -> None:
+    """Add ``--{prefix}{field-name}`` for every field of dataclass ``cls`` (defaults and help from it).
+
+    Booleans become ``--x`` / ``--no-x``; tuples take several values; ``X | None`` accepts ``none``.
+    Defaults are stored as ``argparse.SUPPRESS`` so that only the options given on the command line reach
+    :func:`dataclass_from_namespace` (and can override a config file).
+    """
+    for f in dataclasses.fields(cls):
+        if f.name in skip or not f.init:
+            continue
+        tp, optional = _unwrap_optional(_field_type(cls, f))
+        default = f.default if f.default is not dataclasses.MISSING else (
+            f.default_factory() if f.default_factory is not dataclasses.MISSING else None)  # type: ignore[misc]
+        flag = f"--{prefix}{f.name.replace('_', '-')}"
+        help_ = f.metadata.get("help", "")
+        help_ = f"{help_} (default: {default})" if help_ else f"(default: {default})"
+        dest = f"{prefix}{f.name}".replace("-", "_")
+        if tp is bool:
+            parser.add_argument(flag, dest=dest, action=argparse.BooleanOptionalAction, default=argparse.SUPPRESS,
+                                help=help_)
+        elif typing.get_origin(tp) is tuple:
+            args = typing.get_args(tp)
+            conv = args[0] if args else str
+            parser.add_argument(flag, dest=dest, nargs="*", type=conv, default=argparse.SUPPRESS, help=help_)
+        else:
+            conv = tp if tp in (int, float, str) else str
+            parser.add_argument(flag, dest=dest, type=_parse_none(conv) if optional else conv,
+                                default=argparse.SUPPRESS, help=help_)
+
+
+def dataclass_from_namespace(cls: type[T], ns: argparse.Namespace, base: T | None = None, prefix: str = "") -> T:
+    """Instance of ``cls`` from ``base`` (or the defaults) updated with the fields given in ``ns``."""
+    values = dataclasses.asdict(base) if base is not None else {}  # type: ignore[call-overload]
+    given = vars(ns)
+    for f in dataclasses.fields(cls):  # type: ignore[arg-type]
+        key = f"{prefix}{f.name}"
+        if key in given:
+            v = given[key]
+            values[f.name] = tuple(v) if isinstance(v, list) else v
+    return cls(**values)
+
+
+def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
+    """Read a JSON config for dataclass ``cls``; unknown keys are an error naming them and the file."""
+    path = Path(path)
+    try:
+        raw = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON: {exc}") from exc
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: a config must be a JSON object")
+    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(raw) - names)
+    if unknown:
+        raise ValueError(f"{path}: unknown field(s) {unknown} for {cls.__name__}; valid: {sorted(names)}")
+    hints = typing.get_type_hints(cls)
+    for k, v in list(raw.items()):
+        if isinstance(v, list) and typing.get_origin(_unwrap_optional(hints.get(k))[0]) is tuple:
+            raw[k] = tuple(v)
+    return cls(**raw)
+
+
+def save_config(config: Any, path: str | os.PathLike[str]) -> Path:
+    """Write the resolved config (a dataclass) as JSON, atomically."""
+    return atomic_write_json(path, dataclasses.asdict(config))

@@ -1,0 +1,1 @@
+"""Evaluation of trained policies and the study's comparison tables and figures."""
