@@ -127,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     # Each group's commands live next to the code they drive; those modules import heavy packages (torch, SB3)
     # inside their handlers only, so that building the parser stays fast.
-    from musclewalk.data.commands import add_see_commands
+    from musclewalk.datasets.commands import add_see_commands
     from musclewalk.evaluation.commands import add_act_evaluation_commands, add_compare_command
     from musclewalk.training.commands import add_act_training_commands
 
