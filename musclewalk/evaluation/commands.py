@@ -1,13 +1,89 @@
-"""``musclewalk act evaluate``, ``musclewalk act render`` and ``musclewalk compare``."""
+"""``musclewalk act evaluate``, ``musclewalk act render`` and ``musclewalk compare``.
+
+Heavy packages (SB3, torch, matplotlib, mujoco) are imported inside the handlers only.
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
+
+
+def _cmd_evaluate(a: argparse.Namespace) -> int:
+    from musclewalk.evaluation.evaluate import EVALUATION_MD, evaluate_run
+
+    path = evaluate_run(a.run, a.episodes, checkpoint=a.checkpoint, out=a.out, seed=a.seed, max_steps=a.max_steps,
+                        grf_threshold=a.grf_threshold)
+    print((path.parent / EVALUATION_MD).read_text())
+    print(f"evaluation written to {path}")
+    return 0
+
+
+def _cmd_render(a: argparse.Namespace) -> int:
+    from musclewalk.evaluation.render import render_run
+    from musclewalk.model.render import RenderingUnavailable
+
+    try:
+        path = render_run(a.run, a.out, checkpoint=a.checkpoint, seed=a.seed, max_steps=a.max_steps, every=a.every)
+    except RenderingUnavailable as exc:
+        print(f"musclewalk act render: {exc}", file=sys.stderr)
+        return 2
+    print(f"wrote {path}")
+    return 0
+
+
+def _cmd_compare(a: argparse.Namespace) -> int:
+    from musclewalk.evaluation.compare import compare_runs
+
+    path = compare_runs(a.runs, a.out, episodes=a.episodes, max_steps=a.max_steps)
+    print(path.read_text())
+    print(f"report written to {path}")
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    v = int(text)
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
 
 
 def add_act_evaluation_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``act evaluate`` and ``act render``."""
+    e = sub.add_parser("evaluate", help="deterministic episodes: .mot/.npz rollouts, evaluation.json and .md",
+                       description="Run deterministic episodes of a trained policy; write each rollout as an OpenSim "
+                                   ".mot (degrees) and a compressed .npz, and the metrics (episode duration, "
+                                   "reward, per-DoF and cumulative RMSE, summed r+l muscle read-outs) as "
+                                   "evaluation.json and evaluation.md in RUN (or --out).")
+    e.add_argument("run", metavar="RUN", help="run folder (musclewalk act train --out RUN)")
+    e.add_argument("--episodes", type=_positive_int, default=5, help="episodes (default: 5)")
+    e.add_argument("--checkpoint", help="a model file to use instead of RUN/model.zip")
+    e.add_argument("--out", help="folder for the results (default: RUN)")
+    e.add_argument("--seed", type=int, default=0, help="reset seed of the first episode (then +1; default: 0)")
+    e.add_argument("--max-steps", type=_positive_int, help="cap each episode at this many steps")
+    e.add_argument("--grf-threshold", type=float, default=50.0,
+                   help="vertical ground reaction (N) whose upward crossing is a heel strike (default: 50)")
+    e.set_defaults(func=_cmd_evaluate)
+
+    r = sub.add_parser("render", help="a GIF/MP4 of one deterministic episode (MUJOCO_GL=egl or osmesa)")
+    r.add_argument("run", metavar="RUN", help="run folder")
+    r.add_argument("--out", required=True, help="FILE.gif (or FILE.mp4, needs ffmpeg)")
+    r.add_argument("--checkpoint", help="a model file to use instead of RUN/model.zip")
+    r.add_argument("--seed", type=int, default=0, help="reset seed (default: 0)")
+    r.add_argument("--max-steps", type=_positive_int, help="cap the episode at this many steps")
+    r.add_argument("--every", type=_positive_int, default=4, help="keep every N-th control step (default: 4)")
+    r.set_defaults(func=_cmd_render)
 
 
 def add_compare_command(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register the top-level ``compare``."""
+    c = sub.add_parser("compare", help="tables and figures across runs (Markdown, CSV, PNG)",
+                       description="Compare evaluated runs: the study's Tables 4.2-4.4 side by side with its "
+                                   "figures, learning curves, gait cycles against the reference and fibre forces. "
+                                   "A RUN without evaluation.json is evaluated first (into OUT/evaluations).")
+    c.add_argument("runs", metavar="RUN", nargs="+", help="run folders or evaluation folders")
+    c.add_argument("--out", required=True, help="report folder")
+    c.add_argument("--episodes", type=_positive_int, default=1,
+                   help="episodes for a RUN that has no evaluation yet (default: 1)")
+    c.add_argument("--max-steps", type=_positive_int, help="cap those episodes at this many steps")
+    c.set_defaults(func=_cmd_compare)

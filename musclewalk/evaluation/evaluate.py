@@ -1,0 +1,228 @@
+"""``musclewalk act evaluate``: deterministic episodes of a trained policy, their recordings and the study's metrics.
+
+Writes, in the run folder (or ``--out``), atomically::
+
+    evaluation.json             metrics (definitions included) and the episode list
+    evaluation.md               the same as Markdown tables
+    rollouts/episode_NNN.npz    each rollout (radians, see musclewalk.evaluation.rollout.Rollout)
+    rollouts/episode_NNN.mot    its 17 coordinates as an OpenSim motion (degrees, inDegrees=yes)
+
+Metric definitions: :mod:`musclewalk.evaluation.metrics`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from musclewalk.configs import atomic_write_json, atomic_write_text
+from musclewalk.evaluation.metrics import (
+    DISPLACEMENTS,
+    TABLE_MUSCLES,
+    TRANSLATIONS,
+    cumulative_rmse_deg,
+    heel_strikes_from_grf,
+    mean_bilateral,
+    per_dof_rmse,
+)
+from musclewalk.evaluation.rollout import REWARD_TERMS, Rollout, record_episode
+
+EVALUATION_FILE = "evaluation.json"
+EVALUATION_MD = "evaluation.md"
+ROLLOUT_DIR = "rollouts"
+
+DEFINITIONS: dict[str, str] = {
+    "mean_episode_duration_s": "mean over episodes of the simulated episode duration (steps x control_dt), s",
+    "mean_cumulative_reward": "mean over episodes of the undiscounted sum of the env reward",
+    "frames": "metrics average over the frames after each control step (the reset state is left out)",
+    "rmse_per_dof": "per free coordinate, sqrt(mean over frames (q - q_ref)^2) against the reference mean cycle on "
+                    "the env's phase clock, mean over episodes; rotational in deg, pelvis_ty in m, pelvis_tx and "
+                    "pelvis_tz in m as displacements from the episode start",
+    "cumulative_rmse_deg": "sum of the per-DoF RMSEs (deg) over the rotational free coordinates (the 3 pelvis "
+                           "translations are excluded), mean over episodes (Table 4.2)",
+    "activation_sum": "per muscle, mean over frames of activation right + left, mean over episodes (Table 4.3)",
+    "fiber_force_sum_N": "per muscle, mean over frames of fibre force right + left (N), mean over episodes "
+                         "(Table 4.4)",
+    "heel_strikes": "vertical GRF of a foot crossing the threshold upwards (>= 0.3 s apart)",
+}
+
+
+def run_label(run_dir: str | os.PathLike[str], config: dict[str, Any] | None = None) -> str:
+    """The run's variant: ``"AE"``, ``"VAE"``, ``"PCA"`` (its encoder kind) or ``"PPO"`` (raw observations).
+
+    Read from ``RUN/encoder/artifact.json`` (``kind``), else the config's ``encoder`` (null, a kind, a dict with
+    ``kind``, or an artifact folder), else ``encoder_kind``.
+    """
+    run = Path(run_dir)
+    if config is None:
+        path = run / "config.json"
+        config = json.loads(path.read_text()) if path.is_file() else {}
+    art = run / "encoder" / "artifact.json"
+    kind: Any = None
+    if art.is_file():
+        kind = json.loads(art.read_text()).get("kind")
+    if kind is None:
+        enc = config.get("encoder")
+        if isinstance(enc, dict):
+            kind = enc.get("kind") or enc.get("type")
+        elif isinstance(enc, str) and enc:
+            p = Path(enc)
+            if not p.is_absolute() and not p.exists():
+                p = run / enc
+            meta = p / "artifact.json"
+            kind = json.loads(meta.read_text()).get("kind") if meta.is_file() else enc
+    if kind is None:
+        kind = config.get("encoder_kind")
+    return "PPO" if not kind else str(kind).upper()
+
+
+def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
+    """Metrics of one rollout (see :data:`DEFINITIONS`)."""
+    free = [r.coordinate_names.index(c) for c in r.free_coordinates]
+    # displacements (pelvis_tx, pelvis_tz) from the reset state; the errors over the policy's frames 1..n_steps
+    q = r.coordinates[:, free].copy()
+    ref = r.reference[:, free].copy()
+    for j, c in enumerate(r.free_coordinates):
+        if c in DISPLACEMENTS:
+            q[:, j] -= q[0, j]
+            ref[:, j] -= ref[0, j]
+    steps = slice(1, None) if r.n_steps >= 1 else slice(None)
+    per = per_dof_rmse(r.free_coordinates, q[steps], ref[steps], displacements=False)
+    strikes = {s: heel_strikes_from_grf(r.time, r.vertical_grf(s), grf_threshold) for s in "rl"}
+    return {
+        "seed": r.seed, "steps": r.n_steps, "duration_s": r.duration, "total_reward": r.total_reward,
+        "terminated": r.terminated, "truncated": r.truncated, "sim_unstable": r.sim_unstable,
+        "rmse_per_dof": per, "cumulative_rmse_deg": cumulative_rmse_deg(per),
+        "activation_sum": mean_bilateral(r.muscles, r.activation[steps], TABLE_MUSCLES),
+        "fiber_force_sum_N": mean_bilateral(r.muscles, r.fiber_force[steps], TABLE_MUSCLES),
+        "heel_strikes_r": strikes["r"].tolist(), "heel_strikes_l": strikes["l"].tolist(),
+        "reward_terms_per_step": {k: float(np.nanmean(v)) if v.size else float("nan") for k, v in r.rewards.items()},
+    }
+
+
+def _mean_dict(ds: Sequence[dict[str, float]]) -> dict[str, float]:
+    return {k: float(np.mean([d[k] for d in ds])) for k in ds[0]} if ds else {}
+
+
+def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Aggregate :func:`episode_metrics` dicts: means (and standard deviations, ddof 0) over episodes."""
+    if not episodes:
+        raise ValueError("no episodes to summarise")
+    dur = [e["duration_s"] for e in episodes]
+    rew = [e["total_reward"] for e in episodes]
+    cum = [e["cumulative_rmse_deg"] for e in episodes]
+    per = _mean_dict([e["rmse_per_dof"] for e in episodes])
+    return {
+        "episodes": len(episodes),
+        "mean_episode_duration_s": float(np.mean(dur)), "std_episode_duration_s": float(np.std(dur)),
+        "mean_cumulative_reward": float(np.mean(rew)), "std_cumulative_reward": float(np.std(rew)),
+        "cumulative_rmse_deg": float(np.mean(cum)), "std_cumulative_rmse_deg": float(np.std(cum)),
+        "rmse_per_dof": per, "rmse_units": {c: ("m" if c in TRANSLATIONS else "deg") for c in per},
+        "activation_sum": _mean_dict([e["activation_sum"] for e in episodes]),
+        "fiber_force_sum_N": _mean_dict([e["fiber_force_sum_N"] for e in episodes]),
+        "reward_terms_per_step": _mean_dict([e["reward_terms_per_step"] for e in episodes]),
+        "heel_strikes_r": [len(e["heel_strikes_r"]) for e in episodes],
+        "heel_strikes_l": [len(e["heel_strikes_l"]) for e in episodes],
+        "walking_episodes": int(sum(len(e["heel_strikes_r"]) >= 2 or len(e["heel_strikes_l"]) >= 2
+                                    for e in episodes)),
+    }
+
+
+def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoint: str | None = None,
+                 out: str | os.PathLike[str] | None = None, seed: int = 0, max_steps: int | None = None,
+                 grf_threshold: float = 50.0) -> Path:
+    """Evaluate ``run_dir``'s policy deterministically on ``episodes`` episodes (reset seeds ``seed + i``) and
+    write the evaluation (see the module docstring); returns the path of ``evaluation.json``."""
+    from musclewalk.training.run import load_run
+
+    if episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    run = load_run(run_dir, checkpoint)
+    out_dir = Path(out) if out is not None else Path(run_dir)
+    (out_dir / ROLLOUT_DIR).mkdir(parents=True, exist_ok=True)
+    env = run.make_env()
+    label = run_label(run_dir, run.config)
+    eps = []
+    try:
+        for i in range(episodes):
+            r = record_episode(env, run.predict, seed=seed + i, max_steps=max_steps)
+            stem = f"episode_{i:03d}"
+            r.save_npz(out_dir / ROLLOUT_DIR / f"{stem}.npz")
+            r.write_mot(out_dir / ROLLOUT_DIR / f"{stem}.mot", name=f"{label} {Path(run_dir).name} {stem}")
+            m = episode_metrics(r, grf_threshold)
+            m["files"] = {"npz": f"{ROLLOUT_DIR}/{stem}.npz", "mot": f"{ROLLOUT_DIR}/{stem}.mot"}
+            eps.append(m)
+        dt = float(env.unwrapped.dt)
+    finally:
+        env.close()
+    result: dict[str, Any] = {
+        "run_dir": str(Path(run_dir).resolve()), "label": label, "model_path": str(run.model_path),
+        "env_id": run.env_id, "env_kwargs": run.env_kwargs, "seed": seed, "control_dt_s": dt,
+        "deterministic": True, "grf_threshold_N": grf_threshold, "table_muscles": list(TABLE_MUSCLES),
+        "reward_terms": list(REWARD_TERMS), "definitions": DEFINITIONS,
+        **summarise(eps), "episode_list": eps,
+    }
+    path = atomic_write_json(out_dir / EVALUATION_FILE, result)
+    atomic_write_text(out_dir / EVALUATION_MD, evaluation_markdown(result))
+    return path
+
+
+def load_evaluation(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read ``evaluation.json`` (a file or the folder holding it); ``"_dir"`` is added (the folder)."""
+    p = Path(path)
+    if p.is_dir():
+        p = p / EVALUATION_FILE
+    if not p.is_file():
+        raise FileNotFoundError(f"no {EVALUATION_FILE} at {path}")
+    d = json.loads(p.read_text())
+    d["_dir"] = str(p.parent)
+    return d
+
+
+def load_rollouts(evaluation: dict[str, Any]) -> list[Rollout]:
+    """The recorded rollouts of an evaluation from :func:`load_evaluation`."""
+    base = Path(evaluation["_dir"])
+    return [Rollout.load_npz(base / e["files"]["npz"]) for e in evaluation["episode_list"]]
+
+
+def _f(x: float, nd: int = 2) -> str:
+    return "n/a" if x is None or not np.isfinite(x) else f"{x:.{nd}f}"
+
+
+def evaluation_markdown(ev: dict[str, Any]) -> str:
+    """The evaluation as Markdown."""
+    lines = [f"# Evaluation: {ev['label']} ({Path(ev['run_dir']).name})", "",
+             f"Model `{ev['model_path']}`, env `{ev['env_id']}`, {ev['episodes']} deterministic episode(s), "
+             f"reset seeds {ev['seed']}..{ev['seed'] + ev['episodes'] - 1}.", "",
+             "| metric | value |", "|---|---|",
+             f"| mean episode duration (s) | {_f(ev['mean_episode_duration_s'])} "
+             f"± {_f(ev['std_episode_duration_s'])} |",
+             f"| mean cumulative reward | {_f(ev['mean_cumulative_reward'])} ± {_f(ev['std_cumulative_reward'])} |",
+             f"| cumulative RMSE (deg, sum over rotational DoF) | {_f(ev['cumulative_rmse_deg'])} |",
+             f"| episodes with >= 2 heel strikes of one foot | {ev['walking_episodes']} / {ev['episodes']} |", "",
+             "## Per-DoF RMSE against the reference (Table 4.2)", "", "| coordinate | RMSE | unit |", "|---|---|---|"]
+    for c, v in ev["rmse_per_dof"].items():
+        lines.append(f"| {c} | {_f(v, 3)} | {ev['rmse_units'][c]} |")
+    lines += ["", "## Summed right + left muscle read-outs, mean over time (Tables 4.3, 4.4)", "",
+              "| muscle | activation (r+l) | fibre force (r+l, N) |", "|---|---|---|"]
+    for m in ev["table_muscles"]:
+        lines.append(f"| {m} | {_f(ev['activation_sum'][m], 3)} | {_f(ev['fiber_force_sum_N'][m], 1)} |")
+    lines += ["", "## Reward terms (mean per step)", "", "| term | value |", "|---|---|"]
+    lines += [f"| {k} | {_f(v, 4)} |" for k, v in ev["reward_terms_per_step"].items()]
+    lines += ["", "## Episodes", "", "| # | seed | steps | duration (s) | reward | cum. RMSE (deg) | heel strikes r/l "
+              "| end | files |", "|---|---|---|---|---|---|---|---|---|"]
+    for i, e in enumerate(ev["episode_list"]):
+        end = "unstable" if e["sim_unstable"] else "fell" if e["terminated"] else "time limit"
+        lines.append(f"| {i} | {e['seed']} | {e['steps']} | {_f(e['duration_s'])} | {_f(e['total_reward'])} | "
+                     f"{_f(e['cumulative_rmse_deg'])} | {len(e['heel_strikes_r'])}/{len(e['heel_strikes_l'])} | "
+                     f"{end} | `{e['files']['mot']}`, `{e['files']['npz']}` |")
+    lines += ["", "## Definitions", ""] + [f"- **{k}**: {v}" for k, v in ev["definitions"].items()]
+    if ev["walking_episodes"] < ev["episodes"]:
+        lines += ["", f"Note: {ev['episodes'] - ev['walking_episodes']} episode(s) have fewer than 2 heel strikes "
+                  "of either foot, so no complete gait cycle: the agent does not walk (yet)."]
+    return "\n".join(lines) + "\n"

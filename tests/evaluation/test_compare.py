@@ -1,0 +1,42 @@
+"""``musclewalk compare`` on two tiny runs."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from musclewalk.cli import main
+from musclewalk.evaluation.compare import moving_average, read_monitor
+
+
+def test_compare_two_runs(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> None:
+    out = tmp_path / "cmp"
+    assert main(["compare", str(tiny_run), str(tiny_run_ae), "--out", str(out), "--episodes", "1"]) == 0
+    md = (out / "compare.md").read_text()
+    for png in ("learning_curves.png", "gait_cycles_r.png", "gait_cycles_l.png", "fiber_forces_PPO.png",
+                "fiber_forces_AE.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+        assert f"({png})" in md
+    assert "| PPO | study PPO | AE | study AE |" in md
+    assert "171.90" in md and "160.00" in md  # the study's Table 4.2 next to ours
+    assert "fewer than 2 heel strikes" in md  # 0.4 s episodes: at most one cycle, the report says so
+    rows = list(csv.DictReader((out / "compare.csv").open()))
+    labels = {r["label"] for r in rows}
+    assert labels == {"PPO", "AE"}
+    cum = [r for r in rows if r["metric"] == "cumulative_rmse" and r["label"] == "AE"]
+    assert len(cum) == 1 and float(cum[0]["study"]) == 160.0 and float(cum[0]["value"]) > 0
+    assert {r["table"] for r in rows} == {"episodes", "4.2", "4.3", "4.4"}
+
+
+def test_read_monitor_merges_workers(tmp_path: Path) -> None:
+    d = tmp_path / "monitor"
+    d.mkdir()
+    (d / "0.monitor.csv").write_text('#{"t_start": 0}\nr,l,t\n1.0,10,0.5\n2.0,20,2.0\n')
+    (d / "1.monitor.csv").write_text('#{"t_start": 0}\nr,l,t\n3.0,5,1.0\n')
+    steps, length, reward = read_monitor(d)
+    np.testing.assert_array_equal(steps, [10, 15, 35])
+    np.testing.assert_array_equal(reward, [1.0, 3.0, 2.0])
+    np.testing.assert_allclose(moving_average(np.array([1.0, 2.0, 3.0, 4.0]), 2), [1.0, 1.5, 2.5, 3.5])
+    assert read_monitor(tmp_path / "absent")[0].size == 0

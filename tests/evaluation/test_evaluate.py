@@ -1,0 +1,81 @@
+"""``act evaluate`` end to end on a tiny run, and the recording's consistency with the env."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from musclewalk.cli import main
+from musclewalk.evaluation.evaluate import load_evaluation, load_rollouts, run_label
+from musclewalk.evaluation.rollout import Rollout, record_episode
+from musclewalk.motion.mot import read_mot
+
+from .conftest import ENV_ID, ENV_KWARGS
+
+
+def test_rollout_matches_the_env_reward_and_reference(tmp_path: Path) -> None:
+    from musclewalk.training.run import make_env
+
+    env = make_env(ENV_ID, ENV_KWARGS)
+    r = record_episode(env, lambda obs: np.zeros(22, dtype=np.float32), seed=3, max_steps=15)
+    u = env.unwrapped
+    assert r.n_steps == 15 and r.coordinates.shape == (16, 17) and r.activation.shape == (16, 22)
+    assert r.fiber_force.shape == (16, 22) and r.grf_r.shape == (16, 3) and r.rewards["reward"].shape == (15,)
+    cols = [r.coordinate_names.index(c) for c in u.tracked_coordinates]
+    for k in (0, 7, 15):  # the recorded reference is the env's, on its phase clock
+        np.testing.assert_allclose(r.reference[k, cols], u.reference_state(k)[0], atol=1e-9)
+    # the recorded coordinates reproduce the reward's position error (step k's reward <-> frame k + 1)
+    mse = np.mean((r.coordinates[1:, cols] - r.reference[1:, cols]) ** 2, axis=1)
+    np.testing.assert_allclose(mse, r.rewards["mse_pos"], rtol=1e-5, atol=1e-8)
+    path = r.save_npz(tmp_path / "r.npz")
+    back = Rollout.load_npz(path)
+    np.testing.assert_array_equal(back.coordinates, r.coordinates)
+    assert back.muscles == r.muscles and back.rewards.keys() == r.rewards.keys() and back.seed == 3
+    env.close()
+
+
+def test_evaluate_end_to_end(tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "ev"
+    assert main(["act", "evaluate", str(tiny_run), "--episodes", "2", "--out", str(out)]) == 0
+    assert "evaluation written to" in capsys.readouterr().out
+    ev = load_evaluation(out)
+    assert ev["label"] == "PPO" and ev["episodes"] == 2 and len(ev["episode_list"]) == 2
+    assert ev["mean_episode_duration_s"] == pytest.approx(
+        np.mean([e["steps"] for e in ev["episode_list"]]) * ev["control_dt_s"])
+    assert len(ev["rmse_per_dof"]) == 14  # the free coordinates of gait14dof22musc
+    rot = [v for c, v in ev["rmse_per_dof"].items() if ev["rmse_units"][c] == "deg"]
+    assert len(rot) == 11 and ev["cumulative_rmse_deg"] == pytest.approx(sum(rot))
+    assert set(ev["activation_sum"]) == {"bifemsh", "vasti", "soleus", "tib_ant"}
+    assert all(0 < v <= 2 for v in ev["activation_sum"].values())
+    assert (out / "evaluation.md").read_text().startswith("# Evaluation: PPO")
+    rollouts = load_rollouts(ev)
+    r = rollouts[0]
+    assert r.total_reward == pytest.approx(ev["episode_list"][0]["total_reward"])
+    np.testing.assert_allclose(np.mean(r.activation[1:, r.muscles.index("soleus_r")]
+                                       + r.activation[1:, r.muscles.index("soleus_l")]),
+                               ev["episode_list"][0]["activation_sum"]["soleus"])
+    mot = read_mot(out / ev["episode_list"][0]["files"]["mot"])
+    assert mot.in_degrees and mot.n_rows == r.coordinates.shape[0]
+    np.testing.assert_allclose(mot.column("knee_angle_r"), np.rad2deg(r.coordinate("knee_angle_r")))
+    np.testing.assert_allclose(mot.column("pelvis_ty"), r.coordinate("pelvis_ty"))  # metres stay metres
+    # deterministic: the same seeds give the same rollouts
+    out2 = tmp_path / "ev2"
+    assert main(["act", "evaluate", str(tiny_run), "--episodes", "1", "--out", str(out2)]) == 0
+    np.testing.assert_array_equal(load_rollouts(load_evaluation(out2))[0].coordinates, r.coordinates)
+
+
+def test_run_labels(tmp_path: Path) -> None:
+    assert run_label(tmp_path, {"encoder": None}) == "PPO"
+    assert run_label(tmp_path, {"encoder": {"kind": "vae", "latent_dim": 16}}) == "VAE"
+    assert run_label(tmp_path, {"encoder": "pca"}) == "PCA"
+    (tmp_path / "encoder").mkdir()
+    (tmp_path / "encoder" / "artifact.json").write_text(json.dumps({"kind": "ae"}))
+    assert run_label(tmp_path, {"encoder": "somewhere/else"}) == "AE"
+
+
+def test_evaluate_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["act", "evaluate", str(tmp_path), "--episodes", "1"]) == 2
+    assert "not a musclewalk run folder" in capsys.readouterr().err

@@ -1,0 +1,83 @@
+"""Metrics hand-checked on synthetic rollouts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from musclewalk.evaluation.metrics import (
+    bilateral_sum,
+    cumulative_rmse_deg,
+    heel_strikes_from_grf,
+    mean_bilateral,
+    per_dof_rmse,
+    segment_cycles,
+)
+
+NAMES = ("pelvis_tilt", "pelvis_tx", "pelvis_ty", "knee_angle_r", "knee_angle_l")
+
+
+def test_constant_offset_rmse_is_the_offset_in_degrees() -> None:
+    t = np.linspace(0, 2, 201)
+    ref = np.column_stack([np.sin(t), 1.2 * t + 3.0, 0.9 + 0 * t, np.cos(3 * t), -np.sin(2 * t)])
+    q = ref + np.array([np.deg2rad(10.0), 0.0, 0.05, np.deg2rad(10.0), -np.deg2rad(10.0)])
+    q[:, 1] = 1.2 * t  # forward progression compared as displacement: the start offset does not count
+    per = per_dof_rmse(NAMES, q, ref)
+    assert per["pelvis_tilt"] == pytest.approx(10.0)
+    assert per["knee_angle_r"] == pytest.approx(10.0)
+    assert per["knee_angle_l"] == pytest.approx(10.0)
+    assert per["pelvis_tx"] == pytest.approx(0.0, abs=1e-12)
+    assert per["pelvis_ty"] == pytest.approx(0.05)  # metres, not degrees
+    assert cumulative_rmse_deg(per) == pytest.approx(30.0)  # sum over the rotational DoF only
+
+
+def test_rmse_of_a_sine_error() -> None:
+    t = np.linspace(0, 1, 10001)
+    err = np.deg2rad(4.0) * np.sin(2 * np.pi * t)
+    per = per_dof_rmse(("hip_flexion_r",), err[:, None], np.zeros((t.size, 1)))
+    assert per["hip_flexion_r"] == pytest.approx(4.0 / np.sqrt(2), rel=1e-3)
+
+
+def test_rmse_shape_mismatch_raises() -> None:
+    with pytest.raises(ValueError):
+        per_dof_rmse(("a", "b"), np.zeros((3, 2)), np.zeros((4, 2)))
+
+
+def test_summed_right_plus_left() -> None:
+    muscles = ("soleus_r", "vasti_r", "soleus_l", "vasti_l")
+    x = np.array([[0.1, 0.2, 0.3, 0.4], [0.5, 0.6, 0.7, 0.8]])
+    np.testing.assert_allclose(bilateral_sum(muscles, x, "soleus"), [0.4, 1.2])
+    means = mean_bilateral(muscles, x, ("soleus", "vasti"))
+    assert means["soleus"] == pytest.approx(0.8)
+    assert means["vasti"] == pytest.approx(1.0)
+    with pytest.raises(KeyError):
+        bilateral_sum(muscles, x, "tib_ant")
+
+
+def test_heel_strikes_on_a_periodic_grf() -> None:
+    period, stance = 1.1, 0.6
+    t = np.arange(0, 5.0, 0.01)
+    phase = ((t - 0.25) % period) / period
+    grf = np.where((phase < stance / period) & (t >= 0.25), 700 * np.sin(np.pi * phase * period / stance), 0.0)
+    strikes = heel_strikes_from_grf(t, grf, threshold=50.0)
+    # crossing 50 N on the rising sine: asin(50/700) * stance / pi after each contact onset
+    delay = np.arcsin(50 / 700) * stance / np.pi
+    expected = 0.25 + period * np.arange(5) + delay
+    expected = expected[expected < t[-1]]
+    np.testing.assert_allclose(strikes, expected, atol=0.01)
+    cycles = segment_cycles(t, np.sin(2 * np.pi * (t - 0.25) / period), strikes, 101)
+    assert cycles.shape == (len(strikes) - 1, 101)
+    # every cycle starts at the same phase of the periodic signal
+    np.testing.assert_allclose(cycles[:, 0], cycles[0, 0], atol=0.05)
+    np.testing.assert_allclose(cycles[:, -1], cycles[:, 0], atol=0.05)
+
+
+def test_bouncing_contact_is_one_strike_and_no_strike_means_no_cycle() -> None:
+    t = np.arange(0, 1.0, 0.01)
+    grf = np.zeros_like(t)
+    grf[20:25] = 100
+    grf[26:60] = 400  # a brief bounce 0.01 s after the first contact
+    s = heel_strikes_from_grf(t, grf)
+    assert s.size == 1
+    assert segment_cycles(t, t, s).shape == (0, 101)
+    assert heel_strikes_from_grf(t, np.full_like(t, 600.0)).size == 0  # loaded from the start: no strike
