@@ -1,0 +1,112 @@
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+import musclewalk.envs  # noqa: F401
+from musclewalk.datasets.collect import (
+    DATASET_FILE,
+    CollectConfig,
+    collect,
+    load_dataset,
+    shard_path,
+)
+from musclewalk.envs.layout import ObservationLayout
+from tests.datasets.conftest import TINY
+
+
+def test_tiny_dataset_shapes_dtype_provenance(tiny_dataset):
+    ds = load_dataset(tiny_dataset)
+    assert ds.observations.dtype == np.float32 and ds.observations.shape[1] == 296
+    assert ds.episode.dtype == np.int64 and ds.step.dtype == np.int64
+    assert sorted(set(ds.episode.tolist())) == [0, 1, 2]
+    for e in range(3):  # steps 0..T within each episode, T <= max_episode_steps
+        st = ds.step[ds.episode == e]
+        assert st[0] == 0 and np.array_equal(st, np.arange(len(st))) and len(st) <= TINY.max_episode_steps + 1
+    meta = json.loads((tiny_dataset / DATASET_FILE).read_text())
+    assert meta["complete"] is True and meta["n_rows"] == len(ds) and meta["n_episodes"] == 3
+    assert meta["env"]["id"] == "musclewalk/Walk3D-v0" and meta["env"]["version"] == 0
+    assert meta["env"]["kwargs"] == {"init": "reference", "reset_noise_scale": 0.05}
+    assert meta["policy"]["kind"] == "random" and meta["policy"]["tau_s"] == 0.1
+    assert meta["config"]["seed"] == 7 and meta["config"]["max_episode_steps"] == 40
+    assert ObservationLayout.from_list(meta["layout"]).size == 296 and ds.layout.names[0] == "body_pos"
+    assert [s["file"] for s in meta["shards"]] == [f"shards/shard-0000{i}.npz" for i in range(3)]
+    # the reset observation is stored: activations start at MuJoCo's default, joint positions from the reference
+    assert np.isfinite(ds.observations).all()
+
+
+def test_resume_after_interruption_does_not_duplicate(tiny_dataset, tmp_path):
+    out = tmp_path / "ds"
+    shutil.copytree(tiny_dataset, out)
+    ref = load_dataset(out)
+    shard_path(out, 2).unlink()  # the interrupted run never finished the last shard ...
+    (out / "shards" / ".shard-00002.npz.abc.tmp").write_bytes(b"half")  # ... and left its temporary file
+    meta = json.loads((out / DATASET_FILE).read_text())
+    meta["complete"] = False
+    (out / DATASET_FILE).write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="unfinished"):
+        load_dataset(out)
+    r = collect(TINY, out)
+    assert (r.shards_written, r.shards_skipped) == (1, 2)
+    ds = load_dataset(out)
+    assert np.array_equal(ds.observations, ref.observations) and np.array_equal(ds.episode, ref.episode)
+    assert not list((out / "shards").glob(".*"))
+    r = collect(TINY, out)  # all done: nothing rewritten
+    assert (r.shards_written, r.shards_skipped) == (0, 3)
+
+
+def test_interrupted_collection_leaves_no_partial_files(tmp_path):
+    cfg = CollectConfig(episodes=2, max_episode_steps=10, episodes_per_shard=1, progress=False)
+
+    def stop(shard):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        collect(cfg, tmp_path / "ds", on_shard=stop)
+    assert sorted(p.name for p in (tmp_path / "ds" / "shards").iterdir()) == ["shard-00000.npz"]
+    assert json.loads((tmp_path / "ds" / DATASET_FILE).read_text())["complete"] is False
+    assert collect(cfg, tmp_path / "ds").shards_written == 1
+
+
+def test_resume_with_other_config_names_the_field(tiny_dataset, tmp_path):
+    out = tmp_path / "ds"
+    shutil.copytree(tiny_dataset, out)
+    with pytest.raises(ValueError, match="'seed' is 7"):
+        collect(CollectConfig(**{**TINY.__dict__, "seed": 8}), out)
+
+
+def test_bad_input_errors_name_file_and_field(tiny_dataset, tmp_path):
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_dataset(tmp_path / "nope")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(FileNotFoundError, match="dataset.json is missing"):
+        load_dataset(tmp_path / "empty")
+    out = tmp_path / "ds"
+    shutil.copytree(tiny_dataset, out)
+    meta = json.loads((out / DATASET_FILE).read_text())
+    meta["layout"] = meta["layout"][:-1]  # a 293-dim layout against 296-column shards
+    meta["observation"]["size"] = 293
+    (out / DATASET_FILE).write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match=r"shard-00000\.npz: array 'observations' has shape .* field 'layout'"):
+        load_dataset(out)
+    with pytest.raises(ValueError, match="field 'layout' differs"):
+        collect(TINY, out)
+
+
+def test_walk2d_and_sb3_policy(tmp_path):
+    from stable_baselines3 import PPO
+
+    from musclewalk.configs import atomic_write_json
+    from musclewalk.training.run import make_env
+
+    run = tmp_path / "run"
+    run.mkdir()
+    env = make_env("musclewalk/Walk2D-v0", {"init": "reference"})
+    PPO("MlpPolicy", env, n_steps=8, batch_size=8, device="cpu").save(run / "model.zip")
+    atomic_write_json(run / "config.json", {"env_id": "musclewalk/Walk2D-v0", "env_kwargs": {"init": "reference"}})
+    cfg = CollectConfig(policy=f"sb3:{run}", episodes=2, max_episode_steps=15, progress=False)
+    collect(cfg, tmp_path / "ds")
+    ds = load_dataset(tmp_path / "ds")
+    assert ds.env_id == "musclewalk/Walk2D-v0" and ds.meta["policy"]["kind"] == "sb3"
+    assert ds.meta["env"]["kwargs"] == {"init": "reference"} and ds.observations.shape[1] == 296
