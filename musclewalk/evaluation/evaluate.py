@@ -30,7 +30,7 @@ from musclewalk.evaluation.metrics import (
     mean_bilateral,
     per_dof_rmse,
 )
-from musclewalk.evaluation.rollout import REWARD_TERMS, Rollout, record_episode
+from musclewalk.evaluation.rollout import REWARD_TERMS, Rollout, make_run_env, record_episode
 
 EVALUATION_FILE = "evaluation.json"
 EVALUATION_MD = "evaluation.md"
@@ -145,7 +145,7 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
     run = load_run(run_dir, checkpoint)
     out_dir = Path(out) if out is not None else Path(run_dir)
     (out_dir / ROLLOUT_DIR).mkdir(parents=True, exist_ok=True)
-    env = run.make_env()
+    env = make_run_env(run)
     label = run_label(run_dir, run.config)
     eps = []
     try:
@@ -162,7 +162,8 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
         env.close()
     result: dict[str, Any] = {
         "run_dir": str(Path(run_dir).resolve()), "label": label, "model_path": str(run.model_path),
-        "env_id": run.env_id, "env_kwargs": run.env_kwargs, "seed": seed, "control_dt_s": dt,
+        "env_id": run.env_id, "env_kwargs": run.env_kwargs, "max_episode_steps": run.config.get("max_episode_steps"),
+        "seed": seed, "control_dt_s": dt,
         "deterministic": True, "grf_threshold_N": grf_threshold, "table_muscles": list(TABLE_MUSCLES),
         "reward_terms": list(REWARD_TERMS), "definitions": DEFINITIONS,
         **summarise(eps), "episode_list": eps,

@@ -79,7 +79,7 @@ def render_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *, 
                seed: int = 0, max_steps: int | None = None, every: int = 4) -> Path:
     """Render one deterministic episode of ``run_dir``'s policy (reset seed ``seed``), keeping every ``every``-th
     control step (``every`` 4 at control_dt 0.01 s: 25 frames per s of simulated time, real-time playback)."""
-    from musclewalk.evaluation.rollout import record_episode
+    from musclewalk.evaluation.rollout import make_run_env, record_episode
     from musclewalk.training.run import load_run
 
     if every < 1:
@@ -88,7 +88,7 @@ def render_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *, 
     if suffix not in (".gif", ".mp4"):
         raise ValueError(f"--out must end in .gif or .mp4, got {Path(out).name!r}")
     run = load_run(run_dir, checkpoint)
-    env = run.make_env(render_mode="rgb_array")
+    env = make_run_env(run, render_mode="rgb_array")
     frames: list[np.ndarray] = []
     count = [0]
 

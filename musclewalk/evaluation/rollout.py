@@ -149,6 +149,15 @@ class Rollout:
 Policy = Callable[[np.ndarray], np.ndarray]
 
 
+def make_run_env(run: Any, **kw: Any) -> Any:
+    """The env of a :class:`~musclewalk.training.run.LoadedRun` with the episode limit it was trained with
+    (``max_episode_steps`` of the run config, when there is one; else the env's registered limit)."""
+    limit = run.config.get("max_episode_steps")
+    if limit is not None and "max_episode_steps" not in kw:
+        kw["max_episode_steps"] = int(limit)
+    return run.make_env(**kw)
+
+
 def record_episode(env: Any, policy: Policy, seed: int = 0, max_steps: int | None = None,
                    on_frame: Callable[[Any], None] | None = None) -> Rollout:
     """Run one episode of ``policy`` (observation -> action) on ``env`` (a :func:`musclewalk.training.run.make_env`

@@ -9,7 +9,8 @@ from typing import Any
 import pytest
 
 ENV_ID = "musclewalk/Walk3D-v0"
-ENV_KWARGS: dict[str, Any] = {"init": "reference", "max_episode_steps": 40}
+ENV_KWARGS: dict[str, Any] = {"init": "reference"}
+MAX_EPISODE_STEPS = 40
 
 
 def make_tiny_run(run_dir: Path, encoder: Any = None, seed: int = 0, total_timesteps: int = 64) -> Path:
@@ -24,7 +25,8 @@ def make_tiny_run(run_dir: Path, encoder: Any = None, seed: int = 0, total_times
     (run_dir / MONITOR_DIR).mkdir(exist_ok=True)
 
     def env_fn() -> Any:
-        return Monitor(make_env(ENV_ID, ENV_KWARGS, action_transform="clip"), str(run_dir / MONITOR_DIR / "0"))
+        env = make_env(ENV_ID, ENV_KWARGS, max_episode_steps=MAX_EPISODE_STEPS, action_transform="clip")
+        return Monitor(env, str(run_dir / MONITOR_DIR / "0"))
 
     venv = DummyVecEnv([env_fn])
     model = PPO("MlpPolicy", venv, n_steps=32, batch_size=32, n_epochs=1, seed=seed, device="cpu",
@@ -33,7 +35,7 @@ def make_tiny_run(run_dir: Path, encoder: Any = None, seed: int = 0, total_times
     model.save(run_dir / "model.zip")
     venv.close()
     config = {"env_id": ENV_ID, "env_kwargs": ENV_KWARGS, "action_transform": "clip", "encoder": encoder,
-              "seed": seed, "total_timesteps": total_timesteps}
+              "max_episode_steps": MAX_EPISODE_STEPS, "seed": seed, "total_timesteps": total_timesteps}
     (run_dir / "config.json").write_text(json.dumps(config, indent=2))
     return run_dir
 

@@ -13,7 +13,7 @@ from musclewalk.evaluation.evaluate import load_evaluation, load_rollouts, run_l
 from musclewalk.evaluation.rollout import Rollout, record_episode
 from musclewalk.motion.mot import read_mot
 
-from .conftest import ENV_ID, ENV_KWARGS
+from .conftest import ENV_ID, ENV_KWARGS, MAX_EPISODE_STEPS
 
 
 def test_rollout_matches_the_env_reward_and_reference(tmp_path: Path) -> None:
@@ -43,6 +43,7 @@ def test_evaluate_end_to_end(tiny_run: Path, tmp_path: Path, capsys: pytest.Capt
     assert "evaluation written to" in capsys.readouterr().out
     ev = load_evaluation(out)
     assert ev["label"] == "PPO" and ev["episodes"] == 2 and len(ev["episode_list"]) == 2
+    assert all(e["steps"] <= MAX_EPISODE_STEPS for e in ev["episode_list"])  # the run's training time limit
     assert ev["mean_episode_duration_s"] == pytest.approx(
         np.mean([e["steps"] for e in ev["episode_list"]]) * ev["control_dt_s"])
     assert len(ev["rmse_per_dof"]) == 14  # the free coordinates of gait14dof22musc
