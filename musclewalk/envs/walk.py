@@ -264,7 +264,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         k = self._steps if step is None else step
         if k >= len(self._ref_pos):  # a longer episode than the default: extend the table (doubling)
             t = np.arange(len(self._ref_pos), 2 * max(k, len(self._ref_pos))) * self.dt
-            pos, vel = self.reference.sample(self._phase0 + t / self.reference.cycle_duration)
+            pos, vel = self.reference.sample(self._phase0 + t / self.reference.cycle_duration, cumulative=True)
             self._ref_pos = np.vstack([self._ref_pos, pos[:, self._track_ref]])
             self._ref_vel = np.vstack([self._ref_vel, vel[:, self._track_ref]])
         return self._ref_pos[k], self._ref_vel[k]
