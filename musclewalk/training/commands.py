@@ -1,9 +1,72 @@
-"""``musclewalk act train`` (phase 2)."""
+"""``musclewalk act train`` (phase 2).
+
+    musclewalk act train --env musclewalk/Walk3D-v0 --encoder runs/ae66 --out runs/ppo_ae66
+    musclewalk act train --encoder none --env-kwargs '{"init": "reference"}' --out runs/ppo_raw --config ppo.json
+    musclewalk act train --resume runs/ppo_raw            # after a crash: on from the latest checkpoint
+
+Precedence: TrainConfig defaults < ``--config FILE`` (JSON, any subset of the fields) < command-line options.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+from typing import Any
+
+_JSON_FIELDS = ("env_kwargs", "reward_kwargs")
+
+
+def _json_object(text: str) -> dict[str, Any]:
+    try:
+        v = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from exc
+    if not isinstance(v, dict):
+        raise argparse.ArgumentTypeError("must be a JSON object, e.g. '{\"init\": \"reference\"}'")
+    return v
+
+
+def _cmd_train(a: argparse.Namespace) -> int:
+    from musclewalk.configs import dataclass_from_namespace
+    from musclewalk.training.config import TrainConfig, load_train_config
+    from musclewalk.training.train import resume, train
+
+    given = {k for k in vars(a) if k in {f for f in TrainConfig.__dataclass_fields__}}
+    if a.resume is not None:
+        extra = sorted(given - {"total_timesteps", "progress_bar"})
+        if extra or a.config is not None or (a.out is not None and a.out != a.resume):
+            raise ValueError("--resume RUN continues with RUN/config.json; only --total-timesteps may change "
+                             f"(got {', '.join('--' + e.replace('_', '-') for e in extra) or '--config/--out'})")
+        result = resume(a.resume, getattr(a, "total_timesteps", None))
+    else:
+        if a.out is None:
+            raise ValueError("act train needs --out RUN (or --resume RUN)")
+        base = load_train_config(a.config) if a.config is not None else TrainConfig()
+        try:
+            cfg = dataclass_from_namespace(TrainConfig, a, base=base)
+        except TypeError as exc:
+            raise ValueError(str(exc)) from exc
+        result = train(cfg, a.out)
+    print(f"{result.run_dir}: {result.num_timesteps} steps, model {result.model_path} "
+          f"({result.steps_per_s:.0f} env steps/s)")
+    return 0
 
 
 def add_act_training_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``act train``."""
+    from musclewalk.configs import add_dataclass_arguments
+    from musclewalk.training.config import TrainConfig
+
+    t = sub.add_parser("train", help="train a PPO walking policy (raw or frozen-encoder observations)",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    t.add_argument("--out", help="run folder to create (see musclewalk.training.run)")
+    t.add_argument("--config", help="JSON file of TrainConfig fields (overridden by the options below)")
+    t.add_argument("--resume", metavar="RUN", help="continue RUN from its latest checkpoint")
+    t.add_argument("--env", "--env-id", dest="env_id", default=argparse.SUPPRESS,
+                   help=f"gymnasium id of the environment (default: {TrainConfig.env_id})")
+    for name in _JSON_FIELDS:
+        f = TrainConfig.__dataclass_fields__[name]
+        t.add_argument(f"--{name.replace('_', '-')}", dest=name, type=_json_object, default=argparse.SUPPRESS,
+                       metavar="JSON", help=f"{f.metadata.get('help', '')} (default: {{}})")
+    add_dataclass_arguments(t, TrainConfig, skip=("env_id", *_JSON_FIELDS))
+    t.set_defaults(func=_cmd_train)

@@ -150,7 +150,12 @@ def load_run(run_dir: str | os.PathLike[str], checkpoint: str | os.PathLike[str]
         if not ckpts:
             raise FileNotFoundError(f"{run} has neither {MODEL_FILE} nor checkpoints")
         path = ckpts[-1][1]
-    model = PPO.load(path, device="cpu")
+    custom = None
+    if (run / ENCODER_DIR).is_dir():  # point the frozen extractor at the run's own copy, wherever the run now is
+        from musclewalk.training.config import policy_kwargs
+
+        custom = {"policy_kwargs": policy_kwargs(config, (run / ENCODER_DIR).resolve())}
+    model = PPO.load(path, device="cpu", custom_objects=custom)
     vn = None
     vpath = vecnormalize_for(path)
     if vpath.is_file():

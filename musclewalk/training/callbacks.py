@@ -1,0 +1,133 @@
+"""SB3 callbacks of a run: reward terms to TensorBoard, atomic checkpoints, and atomic model saving."""
+
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from musclewalk.training.run import CHECKPOINT_DIR, checkpoints, vecnormalize_for
+from musclewalk.training.vec import REWARD_TERMS
+
+
+def atomic_save(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
+    """Call ``write(file)`` on a temporary file ``.<name>.<random>.tmp`` next to ``path``, fsync it and rename it
+    to ``path``: a reader (or a resumed run) never sees a partial file, and a crash leaves only a hidden
+    ``.tmp`` file that nothing picks up."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path], None] | None = None) -> Path:
+    """Save an SB3 model atomically, after its VecNormalize statistics (``vecnormalize_for(path)``, if it trains
+    on a VecNormalize) and ``extra(path)`` (a reward plugin's state): a model file present means its companions
+    are complete."""
+    path = Path(path)
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        atomic_save(vecnormalize_for(path), lambda f: pickle.dump(vn, f))
+    if extra is not None:
+        extra(path)
+    return atomic_save(path, model.save)
+
+
+def remove_temp_files(folder: str | os.PathLike[str]) -> list[Path]:
+    """Delete the hidden ``.*.tmp`` files an interrupted :func:`atomic_save` left in ``folder``."""
+    d = Path(folder)
+    gone = [p for p in d.glob(".*.tmp")] if d.is_dir() else []
+    for p in gone:
+        p.unlink(missing_ok=True)
+    return gone
+
+
+class RewardTermsCallback(BaseCallback):
+    """Logs the mean over each rollout of every reward term in the step infos as ``reward_terms/<term>``."""
+
+    def __init__(self, terms: tuple[str, ...] = REWARD_TERMS, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.terms = terms
+        self._sum = np.zeros(len(terms))
+        self._n = np.zeros(len(terms))
+
+    def _on_rollout_start(self) -> None:
+        self._sum[:] = 0.0
+        self._n[:] = 0.0
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", ()):
+            for j, k in enumerate(self.terms):
+                v = info.get(k)
+                if v is not None:
+                    v = float(v)
+                    if math.isfinite(v):
+                        self._sum[j] += v
+                        self._n[j] += 1
+        return True
+
+    def _on_rollout_end(self) -> None:
+        for j, k in enumerate(self.terms):
+            if self._n[j]:
+                self.logger.record(f"reward_terms/{k}", float(self._sum[j] / self._n[j]))
+
+
+class AtomicCheckpointCallback(BaseCallback):
+    """Writes ``RUN/checkpoints/ppo_<steps>_steps.zip`` atomically whenever training crosses a multiple of
+    ``freq`` env steps -- after ``vecnormalize_<steps>_steps.pkl`` and what ``extra`` writes (e.g. a reward
+    plugin's ``amp_<steps>_steps.pt``) -- and keeps the newest ``keep`` (with their companions).
+
+    Checkpoints are taken at the start of a rollout, i.e. right after a PPO update, so a checkpoint holds a
+    consistent (parameters, optimiser, step count, normalisation) state and a resumed run repeats nothing; a
+    killed run loses at most one interval (rounded up to a rollout of ``n_steps * n_envs`` steps).
+    """
+
+    def __init__(self, run_dir: str | os.PathLike[str], freq: int, keep: int = 3,
+                 extra: Callable[[Path], None] | None = None, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.extra = extra
+        self.dir = Path(run_dir) / CHECKPOINT_DIR
+        self.freq = int(freq)
+        self.keep = int(keep)
+        self._last = 0
+        self.saved: list[Path] = []
+
+    def _on_training_start(self) -> None:
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self._last = self.num_timesteps
+
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps // self.freq > self._last // self.freq:
+            self.save()
+
+    def _on_step(self) -> bool:
+        return True
+
+    def save(self) -> Path:
+        """Write a checkpoint at the current step count and prune old ones."""
+        path = save_model(self.model, self.dir / f"ppo_{self.num_timesteps}_steps.zip", self.extra)
+        self._last = self.num_timesteps
+        self.saved.append(path)
+        if self.verbose:
+            print(f"checkpoint {path}")
+        for steps, old in checkpoints(self.dir.parent)[:-self.keep]:
+            old.unlink(missing_ok=True)  # first: the checkpoint is gone before its companions are
+            for companion in self.dir.glob(f"*_{steps}_steps.*"):
+                companion.unlink(missing_ok=True)
+        return path

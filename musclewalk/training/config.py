@@ -1,0 +1,271 @@
+"""The one typed configuration of a phase 2 PPO run: the single source of its defaults and of the CLI's help.
+
+Defaults follow the study (Table 3.2): seed 42, 20 environments, ``n_steps`` 1024, 4 epochs, minibatch 512,
+gamma 0.999, GAE lambda 0.9, clip range 0.2, entropy coefficient 0.01, learning rate 1e-3, and separate policy
+and value MLPs of 3 hidden layers of 312 units.
+
+How actions reach the muscles (``action_transform``, see :class:`musclewalk.training.run.ExcitationAction`):
+
+- ``"clip"`` (default): the policy acts in ``Box(-1, 1)``; SB3 clips the Gaussian sample to [-1, 1] and the
+  wrapper maps it linearly onto excitations ``u = (a + 1) / 2`` in [0, 1] (saturating at 0 and 1).
+- ``"tanh"``: the policy acts in ``Box(-5, 5)`` and the wrapper squashes ``u = (tanh(a) + 1) / 2``.
+
+How observations are normalised (``obs_normalization``):
+
+- ``"auto"`` (default) resolves to ``"vecnormalize"`` for the raw-observation variant (``encoder=None``) and to
+  ``"none"`` with an encoder: the frozen encoder z-scores its input with the statistics of its own training
+  set (its artifact's normalisation), so it must see raw observations. ``"vecnormalize"`` together with an
+  encoder is an error for that reason.
+- ``"vecnormalize"``: SB3 ``VecNormalize`` running mean / variance of the observations (clipped at
+  ``clip_obs``), saved to ``RUN/vecnormalize.pkl`` and with every checkpoint; rewards are normalised too only
+  with ``normalize_reward``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ACTION_TRANSFORMS = ("clip", "tanh")
+OBS_NORMALIZATIONS = ("auto", "vecnormalize", "none")
+VEC_ENVS = ("dummy", "subproc")
+#: ``"imitation"``: the env's reward as configured (0.6 imitation + 0.4 goal by default); ``"goal"``: the task
+#: reward alone (``imitation_weight`` 0, ``goal_weight`` 1 put into ``env_kwargs``); ``"amp"``: a VecEnv
+#: wrapper from ``musclewalk.training.amp`` (see :mod:`musclewalk.training.vec`).
+REWARDS = ("imitation", "goal", "amp")
+ACTIVATIONS = ("tanh", "relu", "elu")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Configuration of ``musclewalk act train`` (one PPO run). Every field is a ``--field-name`` option."""
+
+    # -- environment -------------------------------------------------------------------------------------------
+    env_id: str = field(default="musclewalk/Walk3D-v0", metadata={"help": "gymnasium id of the environment"})
+    env_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
+        "help": "keyword arguments of gymnasium.make (WalkConfig fields), JSON on the command line, "
+                "e.g. '{\"init\": \"reference\"}'"})
+    max_episode_steps: int = field(default=1000, metadata={"help": "episode length limit (control steps)"})
+    action_transform: str = field(default="clip", metadata={
+        "help": "'clip': actions in [-1, 1] clipped, u = (a + 1) / 2; 'tanh': actions in [-5, 5], "
+                "u = (tanh(a) + 1) / 2"})
+    reward: str = field(default="imitation", metadata={
+        "help": "'imitation' (env reward), 'goal' (imitation_weight 0, goal_weight 1) or 'amp' "
+                "(musclewalk.training.amp VecEnv wrapper)"})
+    reward_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
+        "help": "options of the reward wrapper ('amp'), JSON on the command line"})
+    # -- observations ------------------------------------------------------------------------------------------
+    encoder: str | None = field(default=None, metadata={
+        "help": "frozen phase-1 encoder artifact (copied into RUN/encoder) or none for raw observations"})
+    obs_normalization: str = field(default="auto", metadata={
+        "help": "'auto' (VecNormalize without an encoder, none with one: the encoder z-scores itself), "
+                "'vecnormalize' or 'none'"})
+    normalize_reward: bool = field(default=False, metadata={"help": "VecNormalize also scales rewards"})
+    clip_obs: float = field(default=10.0, metadata={"help": "VecNormalize clips normalised observations at +-"})
+    # -- vectorisation ---------------------------------------------------------------------------------------
+    seed: int = field(default=42, metadata={"help": "seed of PPO, the action noise and the environments"})
+    n_envs: int = field(default=20, metadata={"help": "parallel environments"})
+    vec_env: str = field(default="dummy", metadata={
+        "help": "'dummy' (all envs in this process; fastest on 2 cores) or 'subproc' (one process per env)"})
+    # -- PPO ---------------------------------------------------------------------------------------------------
+    total_timesteps: int = field(default=10_000_000, metadata={"help": "environment steps in all"})
+    n_steps: int = field(default=1024, metadata={"help": "steps per environment per rollout"})
+    batch_size: int = field(default=512, metadata={"help": "minibatch size"})
+    n_epochs: int = field(default=4, metadata={"help": "passes over each rollout"})
+    gamma: float = field(default=0.999, metadata={"help": "discount factor"})
+    gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
+    clip_range: float = field(default=0.2, metadata={"help": "PPO clip range"})
+    ent_coef: float = field(default=0.01, metadata={"help": "entropy coefficient"})
+    vf_coef: float = field(default=0.5, metadata={"help": "value-loss coefficient"})
+    max_grad_norm: float = field(default=0.5, metadata={"help": "gradient-norm clip"})
+    learning_rate: float = field(default=1e-3, metadata={"help": "Adam learning rate (constant)"})
+    pi_layers: tuple[int, ...] = field(default=(312, 312, 312), metadata={"help": "policy MLP hidden widths"})
+    vf_layers: tuple[int, ...] = field(default=(312, 312, 312), metadata={"help": "value MLP hidden widths"})
+    activation_fn: str = field(default="tanh", metadata={"help": "MLP activation: 'tanh', 'relu' or 'elu'"})
+    device: str = field(default="cpu", metadata={"help": "torch device of the policy"})
+    torch_threads: int = field(default=1, metadata={
+        "help": "torch intra-op threads (process-wide; 0: torch's default). 1 is fastest for these small MLPs, "
+                "and far faster on a busy machine (2 threads: 205 vs 946 env steps/s on 2 shared cores)"})
+    # -- bookkeeping -------------------------------------------------------------------------------------------
+    checkpoint_freq: int = field(default=500_000, metadata={
+        "help": "env steps between checkpoints (taken at the first rollout boundary past each multiple)"})
+    keep_checkpoints: int = field(default=3, metadata={"help": "checkpoints kept (the newest)"})
+    progress_bar: bool = field(default=True, metadata={"help": "show a progress bar on the console"})
+
+    def __post_init__(self) -> None:
+        _check_types(self)
+        choices = {"action_transform": ACTION_TRANSFORMS, "obs_normalization": OBS_NORMALIZATIONS,
+                   "vec_env": VEC_ENVS, "reward": REWARDS, "activation_fn": ACTIVATIONS}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"TrainConfig.{name} must be one of {list(allowed)}, got {getattr(self, name)!r}")
+        for name in ("max_episode_steps", "n_envs", "total_timesteps", "n_steps", "batch_size", "n_epochs",
+                     "checkpoint_freq", "keep_checkpoints"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.torch_threads < 0:
+            raise ValueError(f"TrainConfig.torch_threads must be >= 0, got {self.torch_threads}")
+        if self.batch_size > self.n_steps * self.n_envs:
+            raise ValueError(f"TrainConfig.batch_size {self.batch_size} exceeds the rollout size "
+                             f"n_steps * n_envs = {self.n_steps * self.n_envs}")
+        for name in ("gamma", "gae_lambda"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"TrainConfig.{name} must be in [0, 1], got {getattr(self, name)}")
+        for name in ("clip_range", "learning_rate", "clip_obs"):
+            v = getattr(self, name)
+            if not (v > 0 and math.isfinite(v)):
+                raise ValueError(f"TrainConfig.{name} must be > 0, got {v}")
+        if self.ent_coef < 0 or self.vf_coef < 0 or self.max_grad_norm <= 0:
+            raise ValueError("TrainConfig needs ent_coef >= 0, vf_coef >= 0 and max_grad_norm > 0")
+        for name in ("pi_layers", "vf_layers"):
+            if not getattr(self, name) or min(getattr(self, name)) < 1:
+                raise ValueError(f"TrainConfig.{name} needs at least one layer of width >= 1, got "
+                                 f"{getattr(self, name)}")
+        if self.encoder is not None and self.obs_normalization == "vecnormalize":
+            raise ValueError("TrainConfig.obs_normalization 'vecnormalize' cannot be used with an encoder: the "
+                             "encoder z-scores raw observations with its own statistics (use 'auto' or 'none')")
+
+    # -- derived -------------------------------------------------------------------------------------------------
+    @property
+    def uses_vecnormalize(self) -> bool:
+        """Whether observations go through VecNormalize (``obs_normalization`` resolved)."""
+        return self.resolved_obs_normalization == "vecnormalize"
+
+    @property
+    def resolved_obs_normalization(self) -> str:
+        if self.obs_normalization == "auto":
+            return "none" if self.encoder is not None else "vecnormalize"
+        return self.obs_normalization
+
+    @property
+    def rollout_size(self) -> int:
+        return self.n_steps * self.n_envs
+
+    def effective_env_kwargs(self) -> dict[str, Any]:
+        """``env_kwargs`` with what ``reward`` implies (``'goal'``: imitation_weight 0, goal_weight 1, unless
+        given explicitly)."""
+        kw = dict(self.env_kwargs)
+        if self.reward == "goal":
+            kw.setdefault("imitation_weight", 0.0)
+            kw.setdefault("goal_weight", 1.0)
+        return kw
+
+    def resolved(self) -> TrainConfig:
+        """The config as recorded in ``RUN/config.json``: ``obs_normalization`` made concrete, the reward's env
+        kwargs merged into ``env_kwargs`` (so evaluation rebuilds the training env) and the encoder path absolute.
+        Idempotent."""
+        enc = None if self.encoder is None else str(Path(self.encoder).expanduser().resolve())
+        return dataclasses.replace(self, obs_normalization=self.resolved_obs_normalization,
+                                   env_kwargs=self.effective_env_kwargs(), encoder=enc)
+
+    # -- (de)serialisation ---------------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        for k, v in d.items():
+            if isinstance(v, tuple):
+                d[k] = list(v)
+        return d
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, source: str = "config") -> TrainConfig:
+        """Build from a dict (e.g. ``RUN/config.json``); an unknown or ill-typed field is a ``ValueError`` naming
+        the field and ``source``."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"{source}: unknown field(s) {unknown} for TrainConfig; valid: {sorted(names)}")
+        hints = typing.get_type_hints(cls)
+        values = {}
+        for k, v in data.items():
+            if isinstance(v, list) and typing.get_origin(hints[k]) is tuple:
+                v = tuple(v)
+            values[k] = v
+        try:
+            return cls(**values)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{source}: {exc}") from exc
+
+
+def load_train_config(path: str | os.PathLike[str]) -> TrainConfig:
+    """Read a JSON config file (any subset of the fields); errors name the field and the file."""
+    import json
+
+    path = Path(path)
+    try:
+        raw = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{path}: not valid JSON: {exc}") from exc
+    if not isinstance(raw, dict):
+        raise ValueError(f"{path}: a config must be a JSON object")
+    return TrainConfig.from_dict(raw, source=str(path))
+
+
+def _check_types(cfg: TrainConfig) -> None:
+    """Raise ``TypeError`` naming the first field whose value does not have its annotated type (ints are accepted
+    for floats and converted)."""
+    hints = typing.get_type_hints(type(cfg))
+    for f in dataclasses.fields(cfg):
+        v = getattr(cfg, f.name)
+        tp = hints[f.name]
+        args = typing.get_args(tp)
+        optional = type(None) in args
+        if optional:
+            if v is None:
+                continue
+            tp = next(a for a in args if a is not type(None))
+        origin = typing.get_origin(tp)
+        ok: bool
+        if tp is float:
+            ok = isinstance(v, (int, float)) and not isinstance(v, bool)
+            if ok and isinstance(v, int):
+                object.__setattr__(cfg, f.name, float(v))
+        elif tp is int:
+            ok = isinstance(v, int) and not isinstance(v, bool)
+        elif tp is bool:
+            ok = isinstance(v, bool)
+        elif tp is str:
+            ok = isinstance(v, str)
+        elif origin is tuple:
+            ok = isinstance(v, tuple) and all(isinstance(x, int) and not isinstance(x, bool) for x in v)
+        elif origin is dict:
+            ok = isinstance(v, dict) and all(isinstance(k, str) for k in v)
+        else:  # pragma: no cover - a new field of an unhandled type
+            ok = True
+        if not ok:
+            raise TypeError(f"TrainConfig.{f.name} must be {_type_name(hints[f.name])}, got {v!r}")
+
+
+def _type_name(tp: Any) -> str:
+    return str(tp).replace("typing.", "") if not isinstance(tp, type) else tp.__name__
+
+
+def policy_kwargs(config: TrainConfig | Mapping[str, Any], encoder_dir: str | os.PathLike[str] | None = None
+                  ) -> dict[str, Any]:
+    """SB3 ``policy_kwargs`` of a run: separate policy and value MLPs (``net_arch=dict(pi=..., vf=...)``) and, with
+    ``encoder_dir``, the :class:`~musclewalk.encoders.features.FrozenEncoderExtractor` on that artifact.
+
+    ``config`` may be a (possibly partial) config dict, e.g. ``RUN/config.json``; missing keys take the defaults.
+    """
+    from torch import nn
+
+    get = (lambda k: getattr(config, k)) if isinstance(config, TrainConfig) else (
+        lambda k: config.get(k, _DEFAULTS[k]))  # type: ignore[union-attr]
+    act = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[get("activation_fn")]
+    kw: dict[str, Any] = {"net_arch": {"pi": [int(x) for x in get("pi_layers")],
+                                       "vf": [int(x) for x in get("vf_layers")]},
+                          "activation_fn": act}
+    if encoder_dir is not None:
+        from musclewalk.encoders.features import frozen_encoder_policy_kwargs
+
+        kw = frozen_encoder_policy_kwargs(str(encoder_dir), **kw)
+    return kw
+
+
+_DEFAULTS: dict[str, Any] = {f.name: (f.default if f.default is not dataclasses.MISSING else f.default_factory())
+                             for f in dataclasses.fields(TrainConfig)}  # type: ignore[misc]

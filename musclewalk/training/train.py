@@ -1,0 +1,317 @@
+"""Phase 2 training: SB3 PPO on a walking env, writing a self-contained run folder (see :mod:`.run`).
+
+    from musclewalk.training.config import TrainConfig
+    from musclewalk.training.train import train, resume
+    result = train(TrainConfig(env_kwargs={"init": "reference"}), "runs/raw")   # or encoder="runs/ae66"
+    result = resume("runs/raw")    # after a crash: latest checkpoint, on to the same total_timesteps
+
+SB3 is extended at its seams only: the VecEnv is built by :func:`musclewalk.training.vec.build_training_env`
+(a reward wrapper can be inserted), the policy by ``policy_kwargs`` (frozen encoder extractor), and logging and
+checkpoints are callbacks (:mod:`musclewalk.training.callbacks`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+import zipfile
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from musclewalk.configs import atomic_write_json
+from musclewalk.training.config import TrainConfig, policy_kwargs
+from musclewalk.training.run import (
+    CHECKPOINT_DIR,
+    CONFIG_FILE,
+    ENCODER_DIR,
+    MODEL_FILE,
+    TENSORBOARD_DIR,
+    VERSIONS_FILE,
+    checkpoints,
+    make_env,
+    vecnormalize_for,
+)
+from musclewalk.training.vec import RewardPlugin, build_training_env, reward_plugin
+
+TB_LOG_NAME = "PPO"
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What a :func:`train` / :func:`resume` call did."""
+
+    run_dir: Path
+    model_path: Path
+    num_timesteps: int
+    start_timesteps: int
+    wall_s: float
+
+    @property
+    def steps_per_s(self) -> float:
+        """Env steps per wall second of this call (learning included)."""
+        return (self.num_timesteps - self.start_timesteps) / self.wall_s if self.wall_s > 0 else float("nan")
+
+
+# --------------------------------------------------------------------------------------------- run metadata
+
+
+def git_commit(cwd: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """``{"commit": sha or None, "dirty": bool or None}`` of the checkout holding this package (``git rev-parse
+    HEAD``; None where git or the repository is unavailable)."""
+    where = Path(cwd) if cwd is not None else Path(__file__).resolve().parent
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, timeout=10,
+                             check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return {"commit": os.environ.get("MUSCLEWALK_GIT_COMMIT"), "dirty": None}
+    try:
+        st = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=where,
+                            capture_output=True, text=True, timeout=10, check=True).stdout
+        dirty: bool | None = bool(st.strip())
+    except (OSError, subprocess.SubprocessError):
+        dirty = None
+    return {"commit": sha or None, "dirty": dirty}
+
+
+def versions(env_id: str) -> dict[str, Any]:
+    """The content of ``versions.json``: package, env id and spec version, git commit, library versions."""
+    import gymnasium as gym
+    import mujoco
+    import numpy as np
+    import stable_baselines3
+    import torch
+
+    import musclewalk
+    import musclewalk.envs  # noqa: F401  (registers the ids)
+
+    try:
+        spec = gym.spec(env_id)
+        env_version = spec.version
+    except gym.error.Error:
+        env_version = None
+    git = git_commit()
+    return {
+        "musclewalk": musclewalk.__version__,
+        "env_id": env_id,
+        "env_version": env_version,
+        "git_commit": git["commit"],
+        "git_dirty": git["dirty"],
+        "python": sys.version.split()[0],
+        "mujoco": mujoco.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "gymnasium": gym.__version__,
+        "numpy": np.__version__,
+        "time": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+
+
+def copy_encoder(source: str | os.PathLike[str], run_dir: Path) -> Path:
+    """Copy the encoder artifact into ``RUN/encoder`` (through a temporary folder and a rename)."""
+    dest = run_dir / ENCODER_DIR
+    if dest.exists():
+        return dest
+    src = Path(source)
+    if not src.is_dir():
+        raise FileNotFoundError(f"encoder {source}: no such artifact folder")
+    tmp = run_dir / f".{ENCODER_DIR}.{os.getpid()}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    shutil.copytree(src, tmp)
+    os.replace(tmp, dest)
+    return dest
+
+
+def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
+    """Fail early if the artifact does not fit the env's observations (size, and layout where it records one)."""
+    from musclewalk.encoders import load_encoder
+
+    env = make_env(config.env_id, config.effective_env_kwargs(), action_transform=config.action_transform)
+    try:
+        meta = json.loads((encoder_dir / "artifact.json").read_text())
+        layout = getattr(env.unwrapped, "observation_layout", None) if meta.get("layout") is not None else None
+        load_encoder(encoder_dir, expected_layout=layout, expected_input_dim=env.observation_space.shape[0])
+    finally:
+        env.close()
+
+
+# ----------------------------------------------------------------------------------------------------- train
+
+
+def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) -> list[Any]:
+    from musclewalk.training.callbacks import AtomicCheckpointCallback, RewardTermsCallback
+
+    extra = None if plugin is None else plugin.save
+    own = [RewardTermsCallback(), AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints,
+                                                           extra)]
+    return own + ([] if plugin is None else list(plugin.callbacks))
+
+
+@contextlib.contextmanager
+def torch_threads(n: int) -> Iterator[None]:
+    """Run with ``torch.set_num_threads(n)`` (n > 0; 0 leaves torch alone), restoring the old count after."""
+    import torch
+
+    old = torch.get_num_threads()
+    if n > 0:
+        torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(old)
+
+
+def _learn(model: Any, config: TrainConfig, run_dir: Path, start: int, t0: float,
+           plugin: RewardPlugin | None) -> TrainResult:
+    import warnings
+
+    from musclewalk.training.callbacks import save_model
+
+    remaining = config.total_timesteps - model.num_timesteps
+    try:
+        if remaining > 0:
+            with warnings.catch_warnings():  # SB3's progress bar is tqdm.rich, which warns it is experimental
+                warnings.filterwarnings("ignore", message="rich is experimental")
+                model.learn(remaining, callback=_callbacks(config, run_dir, plugin), tb_log_name=TB_LOG_NAME,
+                            reset_num_timesteps=model.num_timesteps == 0,  # a resumed run continues its TB log
+                            progress_bar=config.progress_bar)
+        path = save_model(model, run_dir / MODEL_FILE, None if plugin is None else plugin.save)
+    finally:
+        model.get_env().close()
+    return TrainResult(run_dir, path, int(model.num_timesteps), start, time.perf_counter() - t0)
+
+
+def _is_run(run_dir: Path) -> bool:
+    return (run_dir / CONFIG_FILE).exists() or (run_dir / MODEL_FILE).exists() or bool(checkpoints(run_dir))
+
+
+def train(config: TrainConfig, run_dir: str | os.PathLike[str]) -> TrainResult:
+    """Train a fresh PPO run into ``run_dir`` (which must not hold a run already; see :func:`resume`)."""
+    with torch_threads(config.torch_threads):
+        return _train(config, run_dir)
+
+
+def _train(config: TrainConfig, run_dir: str | os.PathLike[str], restart: bool = False) -> TrainResult:
+    from stable_baselines3 import PPO
+
+    t0 = time.perf_counter()
+    run = Path(run_dir)
+    if not restart and _is_run(run):
+        raise ValueError(f"{run} already holds a run; continue it with --resume {run} or choose another --out")
+    run.mkdir(parents=True, exist_ok=True)
+    cfg = config.resolved()
+    encoder_dir = None
+    if cfg.encoder is not None:
+        encoder_dir = copy_encoder(cfg.encoder, run).resolve()
+        check_encoder(encoder_dir, cfg)
+    atomic_write_json(run / CONFIG_FILE, cfg.to_dict())
+    atomic_write_json(run / VERSIONS_FILE, versions(cfg.env_id))
+    plugin = reward_plugin(cfg, run)
+    venv = build_training_env(cfg, run, seed=cfg.seed, plugin=plugin)
+    try:
+        model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
+                    batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
+                    clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
+                    max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs(cfg, encoder_dir),
+                    tensorboard_log=str(run / TENSORBOARD_DIR), seed=cfg.seed, device=cfg.device, verbose=0)
+    except BaseException:
+        venv.close()
+        raise
+    return _learn(model, cfg, run, 0, t0, plugin)
+
+
+def latest_state(run_dir: str | os.PathLike[str], config: TrainConfig) -> Path | None:
+    """The model file a resume starts from: the newest of ``model.zip`` and the checkpoints that is complete
+    (with its VecNormalize statistics where the run uses them); None if there is none."""
+    run = Path(run_dir)
+    candidates = checkpoints(run)
+    if (run / MODEL_FILE).is_file():  # the final model; a resume to a larger total may have newer checkpoints
+        candidates.append((saved_timesteps(run / MODEL_FILE), run / MODEL_FILE))
+    for _, path in sorted(candidates, key=lambda c: (c[0], c[1].name == MODEL_FILE), reverse=True):
+        if not config.uses_vecnormalize or vecnormalize_for(path).is_file():
+            return path
+    return None
+
+
+def load_for_training(path: Path, venv: Any, config: TrainConfig, run_dir: Path) -> Any:
+    """``PPO.load`` of a run's model file onto ``venv``, with the policy kwargs and TensorBoard folder of the
+    run's current location (the run folder may have moved since it was written)."""
+    from stable_baselines3 import PPO
+
+    enc = run_dir / ENCODER_DIR if config.encoder is not None else None
+    custom = {"policy_kwargs": policy_kwargs(config, None if enc is None else enc.resolve()),
+              "tensorboard_log": str(run_dir / TENSORBOARD_DIR)}
+    return PPO.load(path, env=venv, device=config.device, custom_objects=custom)
+
+
+def resume(run_dir: str | os.PathLike[str], total_timesteps: int | None = None) -> TrainResult:
+    """Continue the run in ``run_dir`` from its latest state (:func:`latest_state`), with the config of
+    ``RUN/config.json``, up to its ``total_timesteps`` (or the given larger one, recorded in config.json).
+
+    A run killed before its first checkpoint starts again from scratch with its config. Monitor CSVs of the
+    continued part go to ``monitor/resume<steps>_<i>.monitor.csv``; TensorBoard continues the same log.
+    """
+    from musclewalk.training.run import read_config
+
+    run = Path(run_dir)
+    cfg = TrainConfig.from_dict(read_config(run), source=str(run / CONFIG_FILE))
+    with torch_threads(cfg.torch_threads):
+        return _resume(run, total_timesteps)
+
+
+def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> TrainResult:
+    from stable_baselines3.common.utils import set_random_seed
+
+    from musclewalk.training.callbacks import remove_temp_files
+    from musclewalk.training.run import read_config
+
+    t0 = time.perf_counter()
+    run = Path(run_dir)
+    cfg = TrainConfig.from_dict(read_config(run), source=str(run / CONFIG_FILE))
+    if total_timesteps is not None and total_timesteps != cfg.total_timesteps:
+        cfg = TrainConfig.from_dict({**cfg.to_dict(), "total_timesteps": int(total_timesteps)},
+                                    source="--total-timesteps")
+        atomic_write_json(run / CONFIG_FILE, cfg.to_dict())
+    remove_temp_files(run / CHECKPOINT_DIR)
+    remove_temp_files(run)
+    if cfg.encoder is not None and not (run / ENCODER_DIR).is_dir():
+        copy_encoder(cfg.encoder, run)
+    path = latest_state(run, cfg)
+    if path is None:  # killed before the first checkpoint: start over with the recorded config
+        shutil.rmtree(run / TENSORBOARD_DIR, ignore_errors=True)
+        return _train(cfg, run, restart=True)
+    start = saved_timesteps(path)
+    seed = cfg.seed + start  # fresh episodes, reproducible per resume point
+    stats = vecnormalize_for(path) if cfg.uses_vecnormalize else None
+    plugin = reward_plugin(cfg, run, resume_from=path)
+    venv = build_training_env(cfg, run, seed=seed, session=f"resume{start}_", vecnormalize_stats=stats,
+                              plugin=plugin)
+    try:
+        model = load_for_training(path, venv, cfg, run)
+    except BaseException:
+        venv.close()
+        raise
+    model.set_random_seed(seed)
+    set_random_seed(seed)
+    _record_resume(run, start, path)
+    return _learn(model, cfg, run, start, t0, plugin)
+
+
+def saved_timesteps(path: str | os.PathLike[str]) -> int:
+    """``num_timesteps`` of a saved SB3 model, read from the zip's ``data`` JSON (no model is built)."""
+    with zipfile.ZipFile(path) as z:
+        return int(json.loads(z.read("data"))["num_timesteps"])
+
+
+def _record_resume(run: Path, start: int, path: Path) -> None:
+    vpath = run / VERSIONS_FILE
+    v = json.loads(vpath.read_text()) if vpath.is_file() else versions(TrainConfig().env_id)
+    entry = {**versions(v.get("env_id", TrainConfig().env_id)), "from_steps": start, "from_file": path.name}
+    v.setdefault("resumed", []).append(entry)
+    atomic_write_json(vpath, v)

@@ -1,0 +1,166 @@
+"""The vectorised training environment of a run, built in stages so that a reward plugin can hook in.
+
+:func:`build_training_env` = :func:`make_vec_env` (a ``DummyVecEnv`` / ``SubprocVecEnv`` of
+``Monitor(RewardTermStats([plugin.env_wrapper](make_env(...))))`` workers) -> ``plugin.wrap_vec_env`` ->
+:func:`wrap_normalization` (optional ``VecNormalize``, last, so a reward wrapper sees raw observations and
+reward normalisation, if enabled, sees the plugin's reward).
+
+Reward plugins (``TrainConfig.reward``; :data:`REWARD_PLUGINS` maps a name to ``"module:function"``): the
+function is called as ``factory(config: TrainConfig, run_dir: Path, resume_from: Path | None) -> RewardPlugin``
+(``resume_from``: the model file a resumed run continues from, so the plugin can reload its own state saved next
+to it). ``'amp'`` is :func:`musclewalk.training.amp_plugin.reward_plugin`. A :class:`RewardPlugin` gives any of:
+a per-worker ``gym`` wrapper (picklable, for SubprocVecEnv), a VecEnv wrapper, SB3 callbacks, and a
+``save(model_path)`` called before every model file (checkpoint or final) is written; files it writes in
+``checkpoints/`` named ``*_<steps>_steps.*`` are pruned with their checkpoint.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import math
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from musclewalk.training.config import TrainConfig
+from musclewalk.training.run import MONITOR_DIR, make_env
+
+#: Per-step reward terms of ``WalkEnv``'s info, logged to TensorBoard (``reward_terms/<name>``) and, as
+#: episode means, to the Monitor CSV (``ep_<name>`` columns).
+REWARD_TERMS: tuple[str, ...] = ("reward_imitation", "reward_goal", "reward_effort", "imitation", "goal", "effort",
+                                 "mse_pos", "mse_vel", "sim_unstable")
+#: The Monitor CSV's extra columns.
+MONITOR_KEYWORDS: tuple[str, ...] = tuple(f"ep_{k}" for k in REWARD_TERMS)
+
+class RewardTermStats(gym.Wrapper):  # type: ignore[type-arg]
+    """Adds the episode means of the reward terms to the info of an episode's last step (``ep_<term>``; a term
+    missing on a step -- the raw terms on a ``sim_unstable`` step -- is left out of its mean, NaN if never seen;
+    ``ep_sim_unstable`` is 1.0 if any step was unstable)."""
+
+    def __init__(self, env: gym.Env, terms: tuple[str, ...] = REWARD_TERMS) -> None:
+        super().__init__(env)
+        self.terms = terms
+        self._sum = np.zeros(len(terms))
+        self._n = np.zeros(len(terms))
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        self._sum[:] = 0.0
+        self._n[:] = 0.0
+        return self.env.reset(**kwargs)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        for j, k in enumerate(self.terms):
+            v = info.get(k)
+            if v is not None:
+                v = float(v)
+                if math.isfinite(v):
+                    self._sum[j] += v
+                    self._n[j] += 1
+        if terminated or truncated:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                means = self._sum / self._n
+            for j, k in enumerate(self.terms):
+                info[f"ep_{k}"] = float(means[j]) if self._n[j] else math.nan
+            if "sim_unstable" in self.terms:
+                j = self.terms.index("sim_unstable")
+                info["ep_sim_unstable"] = float(self._sum[j] > 0)
+        return obs, reward, terminated, truncated, info
+
+
+def _worker_env(config: TrainConfig, monitor_file: str | None,
+                env_wrapper: Callable[[gym.Env], gym.Env] | None = None) -> gym.Env:
+    """One worker: ``Monitor(RewardTermStats([env_wrapper](make_env(...))))`` (module level, so SubprocVecEnv
+    can pickle it)."""
+    from stable_baselines3.common.monitor import Monitor
+
+    try:
+        env = make_env(config.env_id, config.effective_env_kwargs(), max_episode_steps=config.max_episode_steps,
+                       action_transform=config.action_transform)
+    except TypeError as exc:  # unknown env kwargs
+        raise ValueError(f"env_kwargs {config.env_kwargs}: {exc}") from exc
+    if env_wrapper is not None:
+        env = env_wrapper(env)
+    return Monitor(RewardTermStats(env), monitor_file, info_keywords=MONITOR_KEYWORDS)
+
+
+def make_vec_env(config: TrainConfig, run_dir: str | os.PathLike[str] | None, *, seed: int | None = None,
+                 session: str = "", env_wrapper: Callable[[gym.Env], gym.Env] | None = None) -> Any:
+    """``config.n_envs`` Monitor-wrapped workers in a ``DummyVecEnv`` or ``SubprocVecEnv`` (``config.vec_env``),
+    seeded with ``seed`` (default ``config.seed``; worker i gets seed + i). Monitor CSVs go to
+    ``run_dir/monitor/<session><i>.monitor.csv`` (none if ``run_dir`` is None)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    mon = None if run_dir is None else Path(run_dir) / MONITOR_DIR
+    if mon is not None:
+        mon.mkdir(parents=True, exist_ok=True)
+    fns = [functools.partial(_worker_env, config, None if mon is None else str(mon / f"{session}{i}"), env_wrapper)
+           for i in range(config.n_envs)]
+    venv = SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
+    venv.seed(config.seed if seed is None else seed)
+    return venv
+
+
+@dataclass
+class RewardPlugin:
+    """What a reward plugin adds to a run (every part optional; see the module docstring)."""
+
+    env_wrapper: Callable[[gym.Env], gym.Env] | None = None
+    wrap_vec_env: Callable[[Any], Any] | None = None
+    callbacks: list[Any] = field(default_factory=list)
+    save: Callable[[Path], None] | None = None
+
+
+#: Reward plugins by ``TrainConfig.reward``, as ``"module:function"``; ``'imitation'`` and ``'goal'`` need none
+#: (the env computes them; ``'goal'`` through ``env_kwargs``).
+REWARD_PLUGINS: dict[str, str] = {"amp": "musclewalk.training.amp_plugin:reward_plugin"}
+
+
+def reward_plugin(config: TrainConfig, run_dir: str | os.PathLike[str], resume_from: Path | None = None
+                  ) -> RewardPlugin | None:
+    """The plugin of ``config.reward`` (None for the env's own rewards)."""
+    spec = REWARD_PLUGINS.get(config.reward)
+    if spec is None:
+        return None
+    module, _, name = spec.partition(":")
+    try:
+        factory = getattr(importlib.import_module(module), name)
+    except (ImportError, AttributeError) as exc:
+        raise ValueError(f"reward {config.reward!r} needs {spec}(config, run_dir, resume_from) -> RewardPlugin, "
+                         f"which is not available: {exc}") from exc
+    return factory(config, Path(run_dir), resume_from)
+
+
+def wrap_normalization(venv: Any, config: TrainConfig, stats: str | os.PathLike[str] | None = None) -> Any:
+    """``VecNormalize`` when ``config`` uses it: fresh, or with the statistics saved at ``stats``."""
+    if not config.uses_vecnormalize:
+        return venv
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    if stats is not None:
+        vn = VecNormalize.load(str(stats), venv)
+        vn.training = True
+        return vn
+    return VecNormalize(venv, norm_obs=True, norm_reward=config.normalize_reward, clip_obs=config.clip_obs,
+                        gamma=config.gamma)
+
+
+def build_training_env(config: TrainConfig, run_dir: str | os.PathLike[str], *, seed: int | None = None,
+                       session: str = "", vecnormalize_stats: str | os.PathLike[str] | None = None,
+                       plugin: RewardPlugin | None = None) -> Any:
+    """The full training VecEnv: :func:`make_vec_env` -> ``plugin.wrap_vec_env`` -> :func:`wrap_normalization`."""
+    venv = make_vec_env(config, run_dir, seed=seed, session=session,
+                        env_wrapper=None if plugin is None else plugin.env_wrapper)
+    try:
+        if plugin is not None and plugin.wrap_vec_env is not None:
+            venv = plugin.wrap_vec_env(venv)
+        return wrap_normalization(venv, config, vecnormalize_stats)
+    except BaseException:
+        venv.close()
+        raise

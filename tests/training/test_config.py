@@ -1,0 +1,76 @@
+"""TrainConfig: the study's defaults, validation, file round trips and the reward / normalisation hooks."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from musclewalk.cli import main
+from musclewalk.training.config import TrainConfig, load_train_config, policy_kwargs
+from tests.training.conftest import tiny_config
+
+
+def test_defaults_are_the_study_table():
+    c = TrainConfig()
+    study = {  # Table 3.2, listed by hand
+        "seed": 42, "n_envs": 20, "n_steps": 1024, "n_epochs": 4, "batch_size": 512, "gamma": 0.999,
+        "gae_lambda": 0.9, "clip_range": 0.2, "ent_coef": 0.01, "learning_rate": 1e-3,
+        "pi_layers": (312, 312, 312), "vf_layers": (312, 312, 312), "max_episode_steps": 1000,
+    }
+    assert {k: getattr(c, k) for k in study} == study
+    assert c.env_id == "musclewalk/Walk3D-v0" and c.vec_env == "dummy" and c.action_transform == "clip"
+    assert c.reward == "imitation" and c.encoder is None and c.obs_normalization == "auto"
+    assert policy_kwargs(c)["net_arch"] == {"pi": [312] * 3, "vf": [312] * 3}
+
+
+def test_resolution_of_normalisation_and_reward(tmp_path):
+    assert TrainConfig().resolved().obs_normalization == "vecnormalize"
+    enc = TrainConfig(encoder=str(tmp_path)).resolved()
+    assert enc.obs_normalization == "none" and not enc.uses_vecnormalize and enc.encoder == str(tmp_path.resolve())
+    with pytest.raises(ValueError, match="vecnormalize.*encoder"):
+        TrainConfig(encoder="x", obs_normalization="vecnormalize")
+    goal = TrainConfig(reward="goal", env_kwargs={"init": "reference"}).resolved()
+    assert goal.env_kwargs == {"init": "reference", "imitation_weight": 0.0, "goal_weight": 1.0}
+    assert goal.resolved() == goal
+
+
+def test_missing_reward_plugin_is_a_clear_error(tmp_path, monkeypatch):
+    from musclewalk.training import vec
+
+    monkeypatch.setitem(vec.REWARD_PLUGINS, "amp", "musclewalk.training.no_such_module:reward_plugin")
+    with pytest.raises(ValueError, match="no_such_module"):
+        vec.reward_plugin(tiny_config(reward="amp"), tmp_path)
+
+
+def test_validation_names_the_field():
+    with pytest.raises(TypeError, match="n_steps"):
+        TrainConfig(n_steps="many")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="vec_env"):
+        TrainConfig(vec_env="threads")
+    with pytest.raises(ValueError, match="batch_size"):
+        TrainConfig(n_envs=1, n_steps=8, batch_size=16)
+    assert TrainConfig(gamma=1).gamma == 1.0 and isinstance(TrainConfig(gamma=1).gamma, float)
+
+
+def test_config_file_round_trip_and_errors(tmp_path):
+    c = tiny_config(env_kwargs={"init": "reference"}, pi_layers=(64, 64))
+    f = tmp_path / "c.json"
+    f.write_text(json.dumps(c.to_dict()))
+    assert load_train_config(f) == c
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"n_stepz": 64}))
+    with pytest.raises(ValueError, match=r"bad\.json.*n_stepz"):
+        load_train_config(bad)
+    bad.write_text(json.dumps({"n_steps": "many"}))
+    with pytest.raises(ValueError, match=r"bad\.json.*n_steps"):
+        load_train_config(bad)
+
+
+def test_cli_bad_config_field(tmp_path, capsys):
+    bad = tmp_path / "ppo.json"
+    bad.write_text(json.dumps({"learning_rat": 0.1}))
+    assert main(["act", "train", "--config", str(bad), "--out", str(tmp_path / "run")]) == 2
+    err = capsys.readouterr().err
+    assert "learning_rat" in err and "ppo.json" in err
+    assert not (tmp_path / "run").exists()
