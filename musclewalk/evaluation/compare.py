@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from musclewalk.configs import atomic_write_bytes, atomic_write_text
 from musclewalk.evaluation.evaluate import EVALUATION_FILE, evaluate_run, load_evaluation, load_rollouts
 from musclewalk.evaluation.metrics import (
+    REFERENCE_STANCE_FRACTION,
     TABLE_MUSCLES,
     heel_strikes_from_grf,
     segment_cycles,
@@ -307,6 +308,9 @@ def table_rows(results: Sequence[RunResult]) -> list[dict[str, Any]]:
         add("4.2", "cumulative_rmse", "deg", r, ev["cumulative_rmse_deg"], STUDY_CUMULATIVE_RMSE_DEG.get(kind))
         for c, v in ev["rmse_per_dof"].items():
             add("4.2", f"rmse_{c}", ev["rmse_units"][c], r, v)
+        add("gait", "stance_fraction_r", "1", r, ev.get("stance_fraction_r"), REFERENCE_STANCE_FRACTION)
+        add("gait", "stance_fraction_l", "1", r, ev.get("stance_fraction_l"), REFERENCE_STANCE_FRACTION)
+        add("gait", "step_symmetry_index", "1", r, ev.get("step_symmetry_index"), 0.0)
         for m in TABLE_MUSCLES:
             add("4.3", f"activation_{m}_r+l", "1", r, ev["activation_sum"][m],
                 STUDY_ACTIVATION_SUM.get(kind, {}).get(m))
@@ -378,6 +382,12 @@ def compare_runs(runs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[
     md += _side_by_side(rows, labels, "4.4", 1)
     if not STUDY_ACTIVATION_SUM or not STUDY_FIBER_FORCE_SUM_N:
         md += ["", "The study's figures for Tables 4.3 and 4.4 are not transcribed into musclewalk yet (n/a)."]
+    md += ["", "## Gait quality", "",
+           "Stance fraction: share of each foot's complete gait cycles with vertical GRF above the threshold "
+           f"(human walking: about {REFERENCE_STANCE_FRACTION:.0%}, in the 'study' column). Step symmetry index: "
+           "2 |T_r - T_l| / (T_r + T_l) of the right and left step times (0 = symmetric; a dragged leg or a limp "
+           "shows here). n/a: no complete gait cycle (fewer than 2 heel strikes).", ""]
+    md += _side_by_side(rows, labels, "gait", 2)
     md += ["", "## Figures", "", "Learning curves (Figure 4.2): ![learning curves](learning_curves.png)", ""]
     missing = [lb for lb, n in monitors.items() if n == 0]
     if missing:

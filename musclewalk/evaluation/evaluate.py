@@ -29,6 +29,8 @@ from musclewalk.evaluation.metrics import (
     heel_strikes_from_grf,
     mean_bilateral,
     per_dof_rmse,
+    stance_fraction,
+    step_symmetry_index,
 )
 from musclewalk.evaluation.rollout import REWARD_TERMS, Rollout, make_run_env, record_episode
 
@@ -49,6 +51,9 @@ DEFINITIONS: dict[str, str] = {
     "fiber_force_sum_N": "per muscle, mean over frames of fibre force right + left (N), mean over episodes "
                          "(Table 4.4)",
     "heel_strikes": "vertical GRF of a foot crossing the threshold upwards (>= 0.3 s apart)",
+    "stance_fraction": "per foot, share of time with vertical GRF above the threshold between its first and last "
+                       "heel strike (NaN with < 2 strikes), mean over episodes that have one; human walking: ~0.60",
+    "step_symmetry_index": "2 |T_r - T_l| / (T_r + T_l) of the mean right and left step times (0 = symmetric)",
 }
 
 
@@ -78,7 +83,13 @@ def run_label(run_dir: str | os.PathLike[str], config: dict[str, Any] | None = N
             kind = json.loads(meta.read_text()).get("kind") if meta.is_file() else enc
     if kind is None:
         kind = config.get("encoder_kind")
-    return "PPO" if not kind else str(kind).upper()
+    label = "PPO" if not kind else str(kind).upper()
+    reward = config.get("reward", "imitation")
+    if reward == "amp":
+        return "AMP" if label == "PPO" else f"{label}-AMP"
+    if reward == "goal":
+        return f"{label} (goal only)"
+    return label
 
 
 def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
@@ -101,8 +112,18 @@ def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
         "activation_sum": mean_bilateral(r.muscles, r.activation[steps], TABLE_MUSCLES),
         "fiber_force_sum_N": mean_bilateral(r.muscles, r.fiber_force[steps], TABLE_MUSCLES),
         "heel_strikes_r": strikes["r"].tolist(), "heel_strikes_l": strikes["l"].tolist(),
+        "stance_fraction_r": stance_fraction(r.time, r.vertical_grf("r"), strikes["r"], grf_threshold),
+        "stance_fraction_l": stance_fraction(r.time, r.vertical_grf("l"), strikes["l"], grf_threshold),
+        "step_symmetry_index": step_symmetry_index(strikes["r"], strikes["l"]),
         "reward_terms_per_step": {k: float(np.nanmean(v)) if v.size else float("nan") for k, v in r.rewards.items()},
     }
+
+
+def _nanmean(values: Sequence[float]) -> float:
+    """Mean of the finite values (NaN if there are none)."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    return float(v.mean()) if v.size else float("nan")
 
 
 def _mean_dict(ds: Sequence[dict[str, float]]) -> dict[str, float]:
@@ -128,6 +149,8 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "reward_terms_per_step": _mean_dict([e["reward_terms_per_step"] for e in episodes]),
         "heel_strikes_r": [len(e["heel_strikes_r"]) for e in episodes],
         "heel_strikes_l": [len(e["heel_strikes_l"]) for e in episodes],
+        **{k: _nanmean([e[k] for e in episodes]) for k in ("stance_fraction_r", "stance_fraction_l",
+                                                             "step_symmetry_index")},
         "walking_episodes": int(sum(len(e["heel_strikes_r"]) >= 2 or len(e["heel_strikes_l"]) >= 2
                                     for e in episodes)),
     }

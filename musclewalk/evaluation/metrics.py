@@ -173,3 +173,54 @@ def segment_span(time: ArrayLike, values: ArrayLike, start: float, end: float, n
     if v.ndim == 1:
         return np.interp(tt, t, v)
     return np.stack([np.interp(tt, t, v[:, j]) for j in range(v.shape[1])], axis=-1)
+
+
+#: Typical stance share of a human walking gait cycle (Perry & Burnfield 2010: about 60 % stance, 40 % swing);
+#: the reference recordings carry no ground reaction forces, so this is the figure gait quality is read against.
+REFERENCE_STANCE_FRACTION = 0.60
+
+
+def stance_fraction(time: ArrayLike, vertical_force: ArrayLike, strikes: ArrayLike,
+                    threshold: float = 50.0) -> float:
+    """Share of time a foot is loaded (vertical GRF > ``threshold``) over its complete gait cycles.
+
+    Args:
+        time: shape ``(n,)``, s.
+        vertical_force: shape ``(n,)``, N, that foot's upward ground reaction.
+        strikes: that foot's heel-strike times (s), from :func:`heel_strikes_from_grf`.
+        threshold: N.
+
+    Returns:
+        The fraction in [0, 1] over ``[first strike, last strike)``, or NaN with fewer than 2 strikes.
+    """
+    t = np.asarray(time, dtype=np.float64)
+    f = np.asarray(vertical_force, dtype=np.float64)
+    s = np.asarray(strikes, dtype=np.float64)
+    if s.size < 2:
+        return float("nan")
+    inside = (t >= s[0]) & (t < s[-1])
+    return float(np.mean(f[inside] > threshold)) if inside.any() else float("nan")
+
+
+def step_symmetry_index(strikes_r: ArrayLike, strikes_l: ArrayLike) -> float:
+    """Step-time symmetry index ``2 |T_r - T_l| / (T_r + T_l)`` (0 = symmetric; Robinson et al. 1987).
+
+    ``T_r`` is the mean time from a left heel strike to the next right one (the right step), ``T_l`` the mean
+    from a right strike to the next left one. NaN when either step never occurs.
+    """
+    r = np.asarray(strikes_r, dtype=np.float64)
+    l = np.asarray(strikes_l, dtype=np.float64)
+
+    def steps(a: FloatArray, b: FloatArray) -> list[float]:  # from each strike in a to the next one in b
+        out = []
+        for t in a:
+            later = b[b > t]
+            if later.size:
+                out.append(float(later[0] - t))
+        return out
+
+    right, left = steps(l, r), steps(r, l)
+    if not right or not left:
+        return float("nan")
+    tr, tl = float(np.mean(right)), float(np.mean(left))
+    return 2.0 * abs(tr - tl) / (tr + tl)

@@ -3,6 +3,10 @@
     musclewalk act train --env musclewalk/Walk3D-v0 --encoder runs/ae66 --out runs/ppo_ae66
     musclewalk act train --encoder none --env-kwargs '{"init": "reference"}' --out runs/ppo_raw --config ppo.json
     musclewalk act train --resume runs/ppo_raw            # after a crash: on from the latest checkpoint
+    musclewalk act train --reward amp --style-weight 0.7 --goal-weight 0.3 --out runs/amp
+
+``--style-weight`` and ``--goal-weight`` set w_S and w_G of the AMP reward (shortcuts for
+``--reward-kwargs '{"style_weight": ..., "goal_weight": ...}'``; the defaults are AMPConfig's, 0.7 / 0.3).
 
 Precedence: TrainConfig defaults < ``--config FILE`` (JSON, any subset of the fields) < command-line options.
 """
@@ -10,6 +14,7 @@ Precedence: TrainConfig defaults < ``--config FILE`` (JSON, any subset of the fi
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 from typing import Any
 
@@ -26,14 +31,33 @@ def _json_object(text: str) -> dict[str, Any]:
     return v
 
 
-def _cmd_train(a: argparse.Namespace) -> int:
+def config_from_args(a: argparse.Namespace) -> Any:
+    """The resolved TrainConfig: defaults < ``--config FILE`` < options (``--style-weight``/``--goal-weight``
+    go into ``reward_kwargs``)."""
     from musclewalk.configs import dataclass_from_namespace
     from musclewalk.training.config import TrainConfig, load_train_config
+
+    base = load_train_config(a.config) if a.config is not None else TrainConfig()
+    try:
+        cfg = dataclass_from_namespace(TrainConfig, a, base=base)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from exc
+    weights = {k: getattr(a, k) for k in ("style_weight", "goal_weight") if getattr(a, k, None) is not None}
+    if weights:
+        if cfg.reward != "amp":
+            raise ValueError("--style-weight / --goal-weight apply to --reward amp only")
+        cfg = dataclasses.replace(cfg, reward_kwargs={**cfg.reward_kwargs, **weights})
+    return cfg
+
+
+def _cmd_train(a: argparse.Namespace) -> int:
+    from musclewalk.training.config import TrainConfig
     from musclewalk.training.train import resume, train
 
     given = {k for k in vars(a) if k in {f for f in TrainConfig.__dataclass_fields__}}
     if a.resume is not None:
         extra = sorted(given - {"total_timesteps", "progress_bar"})
+        extra += [k for k in ("style_weight", "goal_weight") if getattr(a, k, None) is not None]
         if extra or a.config is not None or (a.out is not None and a.out != a.resume):
             raise ValueError("--resume RUN continues with RUN/config.json; only --total-timesteps may change "
                              f"(got {', '.join('--' + e.replace('_', '-') for e in extra) or '--config/--out'})")
@@ -41,12 +65,7 @@ def _cmd_train(a: argparse.Namespace) -> int:
     else:
         if a.out is None:
             raise ValueError("act train needs --out RUN (or --resume RUN)")
-        base = load_train_config(a.config) if a.config is not None else TrainConfig()
-        try:
-            cfg = dataclass_from_namespace(TrainConfig, a, base=base)
-        except TypeError as exc:
-            raise ValueError(str(exc)) from exc
-        result = train(cfg, a.out)
+        result = train(config_from_args(a), a.out)
     print(f"{result.run_dir}: {result.num_timesteps} steps, model {result.model_path} "
           f"({result.steps_per_s:.0f} env steps/s)")
     return 0
@@ -69,4 +88,6 @@ def add_act_training_commands(sub: argparse._SubParsersAction) -> None:  # type:
         t.add_argument(f"--{name.replace('_', '-')}", dest=name, type=_json_object, default=argparse.SUPPRESS,
                        metavar="JSON", help=f"{f.metadata.get('help', '')} (default: {{}})")
     add_dataclass_arguments(t, TrainConfig, skip=("env_id", *_JSON_FIELDS))
+    t.add_argument("--style-weight", type=float, default=None, help="w_S of --reward amp (default: 0.7)")
+    t.add_argument("--goal-weight", type=float, default=None, help="w_G of --reward amp (default: 0.3)")
     t.set_defaults(func=_cmd_train)

@@ -27,7 +27,7 @@ def test_compare_two_runs(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> 
     assert labels == {"PPO", "AE"}
     cum = [r for r in rows if r["metric"] == "cumulative_rmse" and r["label"] == "AE"]
     assert len(cum) == 1 and float(cum[0]["study"]) == 160.0 and float(cum[0]["value"]) > 0
-    assert {r["table"] for r in rows} == {"episodes", "4.2", "4.3", "4.4"}
+    assert {r["table"] for r in rows} == {"episodes", "4.2", "4.3", "4.4", "gait"}
 
 
 def test_read_monitor_merges_workers(tmp_path: Path) -> None:

@@ -81,3 +81,26 @@ def test_bouncing_contact_is_one_strike_and_no_strike_means_no_cycle() -> None:
     assert s.size == 1
     assert segment_cycles(t, t, s).shape == (0, 101)
     assert heel_strikes_from_grf(t, np.full_like(t, 600.0)).size == 0  # loaded from the start: no strike
+
+
+def test_stance_fraction_and_step_symmetry_hand_values():
+    from musclewalk.evaluation.metrics import stance_fraction, step_symmetry_index
+
+    t = np.arange(0, 3.0, 0.01)
+    # right foot: 1.0 s cycles, loaded for the first 0.6 s of each (strikes at 0, 1, 2)
+    f = np.where((t % 1.0) < 0.6, 400.0, 0.0)
+    assert stance_fraction(t, f, [0.0, 1.0, 2.0]) == pytest.approx(0.6, abs=0.011)
+    assert np.isnan(stance_fraction(t, f, [1.0]))
+    # right strikes at 0, 1, 2; left at 0.5, 1.5: symmetric steps of 0.5 s
+    assert step_symmetry_index([0.0, 1.0, 2.0], [0.5, 1.5]) == pytest.approx(0.0)
+    # left at 0.4, 1.4: right step (left -> right) 0.6 s, left step (right -> left) 0.4 s: 2 * 0.2 / 1.0
+    assert step_symmetry_index([0.0, 1.0, 2.0], [0.4, 1.4]) == pytest.approx(0.4)
+    assert np.isnan(step_symmetry_index([0.0, 1.0], []))
+
+
+def test_run_labels_name_the_reward():
+    from musclewalk.evaluation.evaluate import run_label
+
+    assert run_label("/nonexistent", {"encoder": None, "reward": "amp"}) == "AMP"
+    assert run_label("/nonexistent", {"encoder": "vae", "reward": "imitation"}) == "VAE"
+    assert run_label("/nonexistent", {"encoder": None, "reward": "goal"}) == "PPO (goal only)"

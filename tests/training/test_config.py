@@ -74,3 +74,16 @@ def test_cli_bad_config_field(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "learning_rat" in err and "ppo.json" in err
     assert not (tmp_path / "run").exists()
+
+
+def test_style_and_goal_weight_flags_reach_the_amp_reward_kwargs():
+    from musclewalk.cli import build_parser
+    from musclewalk.training.commands import config_from_args
+
+    a = build_parser().parse_args(["act", "train", "--out", "x", "--reward", "amp", "--style-weight", "0.5",
+                                   "--goal-weight", "0.5"])
+    cfg = config_from_args(a)
+    assert cfg.reward == "amp" and cfg.reward_kwargs == {"style_weight": 0.5, "goal_weight": 0.5}
+    a = build_parser().parse_args(["act", "train", "--out", "x", "--style-weight", "0.5"])
+    with pytest.raises(ValueError, match="apply to --reward amp only"):
+        config_from_args(a)
