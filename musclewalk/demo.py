@@ -1,56 +1,84 @@
-"""``musclewalk demo``: the end-to-end run on the embedded model and data.
+"""``musclewalk demo``: the whole two-phase pipeline, small, on the embedded model and data.
 
-Until the learning pipeline exists it builds the model from the embedded OpenSim file (and checks it equals
-the committed MJCF), simulates 2 s of standing from the default pose with a low constant excitation,
-compares the first 0.5 s with OpenSim's passive drop, and writes a short report, the rollout as an OpenSim
-``.mot`` and the build's MJCF into the output folder.
+Stages (each skips what a previous, interrupted demo in the same folder already finished, so a killed demo
+resumes):
+
+0. model: build gait14dof22musc from the embedded OpenSim file (checked equal to the committed MJCF), simulate
+   standing and compare the first 0.5 s with OpenSim's passive drop; write the rollout as ``standing.mot``.
+1. learn to see: collect observations with the reference-tracking behaviour policy (``see collect``), fit a
+   66-dim autoencoder briefly and the PCA baseline (``see fit``), write the reconstruction table and the 2-D
+   latent plot (``see report``).
+2. learn to act: train PPO with the frozen AE in front of the policy, briefly (``act train``), evaluate it
+   (``act evaluate``) and write the comparison report (``compare``).
+
+The figures of so short a run say that the pipeline works end to end, not how well the methods do: the study
+trained for millions of steps.
 """
 
 from __future__ import annotations
 
 import csv
-import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
 from musclewalk import __version__
+from musclewalk.configs import atomic_write_json, atomic_write_text
 from musclewalk.model.assets import MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.mjcf_build import build_xml
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
 from musclewalk.motion.mot import table_from_rollout, write_mot
 
+ENV_FOR_MODEL = {"gait14dof22musc": "musclewalk/Walk3D-v0", "gait14dof22musc_planar": "musclewalk/Walk2D-v0"}
+
 
 @dataclass(frozen=True)
 class DemoConfig:
     """Settings of the demo run (single source of its defaults and CLI help)."""
 
-    out: str = "musclewalk_demo"
-    model: str = "gait14dof22musc"
-    seconds: float = 2.0
-    excitation: float = 0.05
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-
+    out: str = field(default="musclewalk_demo", metadata={"help": "output folder (re-running resumes)"})
+    model: str = field(default="gait14dof22musc", metadata={"help": "gait14dof22musc or gait14dof22musc_planar"})
+    seconds: float = field(default=2.0, metadata={"help": "stage 0: seconds of standing"})
+    excitation: float = field(default=0.05, metadata={"help": "stage 0: constant excitation while standing"})
+    episodes: int = field(default=60, metadata={"help": "stage 1: episodes to collect"})
+    stride: int = field(default=2, metadata={"help": "stage 1: keep every k-th step (0: from the autocorrelation)"})
+    max_episode_steps: int = field(default=200, metadata={"help": "episode length limit (steps of 0.01 s)"})
+    ae_epochs: int = field(default=300, metadata={"help": "stage 1: AE epochs (the study: 750)"})
+    latent_epochs: int = field(default=50, metadata={"help": "stage 1: epochs of the 2-D AE / VAE of the plot"})
+    ppo_timesteps: int = field(default=61440, metadata={"help": "stage 2: PPO environment steps"})
+    n_envs: int = field(default=4, metadata={"help": "stage 2: parallel environments"})
+    n_steps: int = field(default=1024, metadata={"help": "stage 2: PPO steps per env per rollout"})
+    eval_episodes: int = field(default=3, metadata={"help": "stage 2: evaluation episodes"})
+    seed: int = field(default=0, metadata={"help": "seed of every stage"})
+    phases: bool = field(default=True, metadata={"help": "run stages 1 and 2 (--no-phases: the model stage only)"})
 
 def run_demo(cfg: DemoConfig) -> Path:
     """Run the demo; returns the path of the report (Markdown)."""
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
+    model_lines, summary = _model_stage(cfg, out)
+    lines = ["# musclewalk demo report", "", "## Stage 0: the model", "", *model_lines]
+    if cfg.phases:
+        see_lines, summary["phase1"] = _phase1(cfg, out)
+        act_lines, summary["phase2"] = _phase2(cfg, out)
+        lines += ["", "## Stage 1: learn to see", "", *see_lines, "", "## Stage 2: learn to act", "", *act_lines]
+    atomic_write_json(out / "summary.json", summary)
+    report = out / "report.md"
+    atomic_write_text(report, "\n".join(lines) + "\n")
+    return report
+
+
+def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     xml_path, osim_path = MODELS[cfg.model]
     t0 = time.perf_counter()
     xml = build_xml(osim_path)
     build_s = time.perf_counter() - t0
     identical = xml == xml_path.read_text()
-    _atomic_write(out / f"{cfg.model}.xml", xml)
+    atomic_write_text(out / f"{cfg.model}.xml", xml)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
     standing_state(model, data)
@@ -76,12 +104,10 @@ def run_demo(cfg: DemoConfig) -> Path:
                        "max_penetration_upright_mm": round(1e3 * log.max_penetration(0.6), 2),
                        "final_pelvis_height_m": round(log.pelvis_height[-1], 3)},
     }
-    _atomic_write(out / "summary.json", json.dumps(summary, indent=2))
     lines = [
-        "# musclewalk demo report", "",
         f"musclewalk {__version__}; model `{cfg.model}` built from `{osim_path.name}` in {build_s:.2f} s "
         f"({'identical to' if identical else 'DIFFERENT from'} the committed MJCF).", "",
-        f"- {model.nu} muscles, {model.nv} DoF in MuJoCo (14 OpenSim coordinates + coupled slides), "
+        f"- {model.nu} muscles, {model.nv} DoF in MuJoCo (the free OpenSim coordinates + coupled helper joints), "
         f"mass {model.body_subtreemass[0]:.3f} kg",
         f"- {cfg.seconds} s of standing, excitation {cfg.excitation}: {wall:.3f} s wall "
         f"({cfg.seconds / wall:.0f}x real time), NaN: {log.nan}, MuJoCo warnings: {log.warnings}",
@@ -92,6 +118,73 @@ def run_demo(cfg: DemoConfig) -> Path:
         "Files: `standing.mot` (open in the OpenSim GUI), `summary.json`, "
         f"`{cfg.model}.xml`.",
     ]
-    report = out / "report.md"
-    _atomic_write(report, "\n".join(lines) + "\n")
-    return report
+    return lines, summary
+
+
+def _phase1(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+    from musclewalk.datasets.collect import CollectConfig, collect
+    from musclewalk.datasets.fit import fit_encoder
+    from musclewalk.datasets.preprocess import PreprocessConfig
+    from musclewalk.encoders.report import ReportConfig, reconstruction_row, write_report
+
+    t0 = time.perf_counter()
+    data = out / "dataset"
+    ccfg = CollectConfig(env_id=ENV_FOR_MODEL[cfg.model], policy="reference", episodes=cfg.episodes,
+                         max_episode_steps=cfg.max_episode_steps, episodes_per_shard=10, seed=cfg.seed)
+    res = collect(ccfg, data)
+    encoders = {}
+    for kind, enc_cfg in (("ae", {"epochs": cfg.ae_epochs, "seed": cfg.seed}), ("pca", {})):
+        d = out / "encoders" / kind
+        if not (d / "artifact.json").is_file():
+            fit_encoder(kind, data, d, enc_cfg, PreprocessConfig(stride=cfg.stride, split_seed=cfg.seed))
+        encoders[kind] = d
+    paths = write_report([str(d) for d in encoders.values()], out / "see_report", data,
+                         ReportConfig(latent_epochs=cfg.latent_epochs, latent_seed=cfg.seed))
+    rows = {k: reconstruction_row(d) for k, d in encoders.items()}
+    wall = time.perf_counter() - t0
+    table = paths["table_md"].read_text().strip().splitlines()
+    lines = [f"Collected {res.n_rows} observations in {cfg.episodes} episodes "
+             f"of at most {cfg.max_episode_steps} steps (reference-tracking policy) into `dataset/`; fitted a 66-dim "
+             f"AE ({cfg.ae_epochs} epochs) and PCA; {wall:.0f} s.", "", *table, "",
+             f"2-D latent densities: ![latent](see_report/{paths['latent_png'].name})" if "latent_png" in paths
+             else ""]
+    summary = {"dataset": str(data), "encoders": {k: str(d) for k, d in encoders.items()},
+               "test_mse": {k: [r.mse_mean, r.mse_std] for k, r in rows.items()},
+               "wall_s": round(wall, 1)}
+    return lines, summary
+
+
+def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+    from musclewalk.evaluation.compare import compare_runs
+    from musclewalk.evaluation.evaluate import evaluate_run, load_evaluation
+    from musclewalk.training.config import TrainConfig
+    from musclewalk.training.run import MODEL_FILE
+    from musclewalk.training.train import resume, train
+
+    t0 = time.perf_counter()
+    run = out / "runs" / "ppo_ae"
+    tcfg = TrainConfig(env_id=ENV_FOR_MODEL[cfg.model], env_kwargs={"init": "reference"},
+                       max_episode_steps=cfg.max_episode_steps, encoder=str(out / "encoders" / "ae"),
+                       seed=cfg.seed, n_envs=cfg.n_envs, n_steps=cfg.n_steps,
+                       batch_size=min(512, cfg.n_envs * cfg.n_steps),
+                       total_timesteps=cfg.ppo_timesteps, checkpoint_freq=max(cfg.ppo_timesteps // 2, 1),
+                       progress_bar=False)
+    if not (run / MODEL_FILE).is_file():
+        resume(run) if (run / "config.json").is_file() else train(tcfg, run)
+    train_wall = time.perf_counter() - t0
+    ev_path = evaluate_run(run, cfg.eval_episodes, seed=cfg.seed)
+    ev = load_evaluation(ev_path)
+    cmp = compare_runs([run], out / "compare")
+    wall = time.perf_counter() - t0
+    lines = [f"PPO with the frozen AE in front of the policy, {cfg.ppo_timesteps} steps on {cfg.n_envs} envs "
+             f"({train_wall:.0f} s), evaluated on {cfg.eval_episodes} deterministic episodes: mean episode "
+             f"duration {ev['mean_episode_duration_s']:.2f} s, mean cumulative reward "
+             f"{ev['mean_cumulative_reward']:.1f}, cumulative RMSE {ev['cumulative_rmse_deg']:.1f} deg.", "",
+             f"Run folder `runs/ppo_ae/` (config, checkpoints, Monitor and TensorBoard logs, model); evaluation "
+             f"`{ev_path.relative_to(out)}` with the rollouts as OpenSim `.mot`; comparison report "
+             f"`{cmp.relative_to(out)}` with the study's tables and figures."]
+    summary = {"run": str(run), "evaluation": str(ev_path), "compare": str(cmp),
+               "mean_episode_duration_s": ev["mean_episode_duration_s"],
+               "mean_cumulative_reward": ev["mean_cumulative_reward"],
+               "cumulative_rmse_deg": ev["cumulative_rmse_deg"], "wall_s": round(wall, 1)}
+    return lines, summary

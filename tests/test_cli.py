@@ -30,12 +30,26 @@ def test_model_info(capsys):
 
 
 def test_demo_end_to_end(tmp_path, capsys):
-    assert main(["demo", "--out", str(tmp_path), "--seconds", "1.0"]) == 0
+    args = ["demo", "--out", str(tmp_path), "--seconds", "1.0", "--episodes", "16", "--max-episode-steps", "100",
+            "--ae-epochs", "2", "--latent-epochs", "2", "--ppo-timesteps", "512", "--n-envs", "2", "--n-steps",
+            "128", "--eval-episodes", "1"]
+    assert main(args) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["model"]["rebuilt_equals_committed"] is True
     assert summary["simulation"]["nan"] is False and summary["simulation"]["warnings"] == 0
     assert (tmp_path / "standing.mot").read_text().splitlines()[0] == "standing"
     assert "report written to" in capsys.readouterr().out
+    # both phases ran and left their artifacts
+    assert (tmp_path / "encoders" / "ae" / "artifact.json").is_file()
+    assert (tmp_path / "runs" / "ppo_ae" / "model.zip").is_file()
+    assert (tmp_path / "compare" / "compare.md").is_file()
+    report = (tmp_path / "report.md").read_text()
+    assert "Stage 1: learn to see" in report and "Table 4.1" in report and "cumulative RMSE" in report
+    assert summary["phase2"]["mean_episode_duration_s"] > 0
+    # a second run resumes: the finished stages are skipped, the model is not retrained
+    mtime = (tmp_path / "runs" / "ppo_ae" / "model.zip").stat().st_mtime
+    assert main(args) == 0
+    assert (tmp_path / "runs" / "ppo_ae" / "model.zip").stat().st_mtime == mtime
 
 
 def test_render_or_clear_message(tmp_path, capsys):
