@@ -54,6 +54,7 @@ class DemoConfig:
     n_steps: int = field(default=1024, metadata={"help": "stage 2: PPO steps per env per rollout"})
     eval_episodes: int = field(default=3, metadata={"help": "stage 2: evaluation episodes"})
     seed: int = field(default=0, metadata={"help": "seed of every stage"})
+    torch_threads: int = field(default=1, metadata={"help": "torch threads (see musclewalk.threads)"})
     phases: bool = field(default=True, metadata={"help": "run stages 1 and 2 (--no-phases: the model stage only)"})
 
 def run_demo(cfg: DemoConfig) -> Path:
@@ -63,8 +64,11 @@ def run_demo(cfg: DemoConfig) -> Path:
     model_lines, summary = _model_stage(cfg, out)
     lines = ["# musclewalk demo report", "", "## Stage 0: the model", "", *model_lines]
     if cfg.phases:
-        see_lines, summary["phase1"] = _phase1(cfg, out)
-        act_lines, summary["phase2"] = _phase2(cfg, out)
+        from musclewalk.threads import torch_threads
+
+        with torch_threads(cfg.torch_threads):
+            see_lines, summary["phase1"] = _phase1(cfg, out)
+            act_lines, summary["phase2"] = _phase2(cfg, out)
         lines += ["", "## Stage 1: learn to see", "", *see_lines, "", "## Stage 2: learn to act", "", *act_lines]
     atomic_write_json(out / "summary.json", summary)
     report = out / "report.md"
@@ -168,7 +172,7 @@ def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
                        seed=cfg.seed, n_envs=cfg.n_envs, n_steps=cfg.n_steps,
                        batch_size=min(512, cfg.n_envs * cfg.n_steps),
                        total_timesteps=cfg.ppo_timesteps, checkpoint_freq=max(cfg.ppo_timesteps // 2, 1),
-                       progress_bar=False)
+                       progress_bar=False, torch_threads=cfg.torch_threads)
     if not (run / MODEL_FILE).is_file():
         resume(run) if (run / "config.json").is_file() else train(tcfg, run)
     train_wall = time.perf_counter() - t0

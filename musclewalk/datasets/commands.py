@@ -45,7 +45,10 @@ def _cmd_fit(a: argparse.Namespace) -> int:
     for f in dataclasses.fields(PreprocessConfig):
         if f.name in given:
             pre_cfg[f.name] = given[f.name]
-    enc = fit_encoder(a.kind, a.data, a.out, enc_cfg, PreprocessConfig(**pre_cfg), progress=a.progress)
+    from musclewalk.threads import torch_threads
+
+    with torch_threads(a.torch_threads):
+        enc = fit_encoder(a.kind, a.data, a.out, enc_cfg, PreprocessConfig(**pre_cfg), progress=a.progress)
     t = enc.metrics["test"]
     st = enc.metrics["preprocessing"]["stride"]
     print(f"{a.out}: {a.kind} {enc.input_dim}->{enc.latent_dim}, test MSE {t['mse_mean']:.4g} ± {t['mse_std']:.4g} "
@@ -83,6 +86,8 @@ def add_see_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[t
     f.add_argument("--out", required=True, help="encoder artifact directory (written atomically)")
     f.add_argument("--config", help="JSON file of encoder-config and pre-processing fields (options override it)")
     f.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True, help="epoch progress bar")
+    f.add_argument("--torch-threads", type=int, default=1, help="torch threads (0: torch's default; see "
+                   "musclewalk.threads) (default: 1)")
     seen: set[str] = set()
     for cls in _encoder_config_classes():
         add_dataclass_arguments(f, cls, skip=tuple(seen))

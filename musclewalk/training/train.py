@@ -12,7 +12,6 @@ checkpoints are callbacks (:mod:`musclewalk.training.callbacks`).
 
 from __future__ import annotations
 
-import contextlib
 import json
 import os
 import shutil
@@ -20,12 +19,12 @@ import subprocess
 import sys
 import time
 import zipfile
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from musclewalk.configs import atomic_write_json
+from musclewalk.threads import torch_threads
 from musclewalk.training.config import TrainConfig, policy_kwargs
 from musclewalk.training.run import (
     CHECKPOINT_DIR,
@@ -151,20 +150,6 @@ def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) 
     own = [RewardTermsCallback(), AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints,
                                                            extra)]
     return own + ([] if plugin is None else list(plugin.callbacks))
-
-
-@contextlib.contextmanager
-def torch_threads(n: int) -> Iterator[None]:
-    """Run with ``torch.set_num_threads(n)`` (n > 0; 0 leaves torch alone), restoring the old count after."""
-    import torch
-
-    old = torch.get_num_threads()
-    if n > 0:
-        torch.set_num_threads(n)
-    try:
-        yield
-    finally:
-        torch.set_num_threads(old)
 
 
 def _learn(model: Any, config: TrainConfig, run_dir: Path, start: int, t0: float,
