@@ -74,7 +74,7 @@
           <site name="tib_ant_r-P2" size="0.004" pos="0.0329 -0.3951 -0.0177" group="3"/>
           <body name="talus_r" pos="0 -0.43 0">
             <inertial pos="0 0 0" mass="0.1" diaginertia="0.001 0.001 0.001"/>
-            <joint name="ankle_angle_r"/>
+            <joint name="ankle_angle_r" armature="0.002"/>
             <geom name="talus_r_vis0" size="0.02 0.0324077" pos="-0.024385 -0.020975 0.00396" quat="0.662498 -0.488471 0.567884 0" type="capsule" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
             <body name="calcn_r" pos="-0.04877 -0.04195 0.00792">
               <inertial pos="0.1 0.03 0" quat="0 0.707107 0 0.707107" mass="1.25" diaginertia="0.0041 0.0039 0.0014"/>
@@ -139,7 +139,7 @@
           <site name="tib_ant_l-P2" size="0.004" pos="0.0329 -0.3951 0.0177" group="3"/>
           <body name="talus_l" pos="0 -0.43 0">
             <inertial pos="0 0 0" mass="0.1" diaginertia="0.001 0.001 0.001"/>
-            <joint name="ankle_angle_l"/>
+            <joint name="ankle_angle_l" armature="0.002"/>
             <geom name="talus_l_vis0" size="0.02 0.0324077" pos="-0.024385 -0.020975 -0.00396" quat="0.749064 -0.432021 0.502256 0" type="capsule" contype="0" conaffinity="0" group="1" mass="0" material="bone"/>
             <body name="calcn_l" pos="-0.04877 -0.04195 -0.00792">
               <inertial pos="0.1 0.03 0" quat="0 0.707107 0 0.707107" mass="1.25" diaginertia="0.0041 0.0039 0.0014"/>

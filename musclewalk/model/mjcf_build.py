@@ -99,6 +99,11 @@ class BuildOptions:
     #: where each pivot is fitted (coordinate-name prefix, min deg, max deg)
     pivot_range_deg: tuple[tuple[str, float, float], ...] = (("knee_angle", -90.0, 0.0),)
     mover_armature: float = 1.0
+    #: armature (kg m^2) per coordinate-name prefix. The ankle's coordinate-limit spring (20 N m/deg = 1146
+    #: N m/rad, an explicit passive force) on the foot's 0.0148 kg m^2 about the ankle axis is at the edge of
+    #: explicit stability at the 0.005 s step: under bang-bang excitations 3.5 % of episodes blew up; 0.002
+    #: kg m^2 (+13 % of that inertia) gives 0 of 200.
+    coordinate_armature: tuple[tuple[str, float], ...] = (("ankle_angle", 0.002),)
     mover_mass: float = 1e-6
     conditional_points: str = "auto"
     #: physiological range of motion (coordinate-name prefix, min deg, max deg) over which the conditional
@@ -416,6 +421,9 @@ class _Builder:
             self.pivot_residuals[b.name] = (hinges[0][0], _pivot_residual(in_frame, hinges[0][1], pivot))
         for name, axis, coord in hinges:
             j = body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=_sigv(axis))
+            for prefix, armature in self.o.coordinate_armature:
+                if name.startswith(prefix):
+                    j.armature = armature
             if pivoted:
                 j.pos = _sigv(pivot)
             if coord.clamped:
