@@ -120,6 +120,7 @@ class WalkPhysics:
     def __init__(self, model: mujoco.MjModel, bodies: tuple[str, ...] = BODIES) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
+        self._ctrl = self.data.ctrl  # a view: MjData's attribute access builds a new one on every call
         m = model
         self.muscles = tuple(m.actuator(i).name for i in range(m.nu))
         self.muscle_parameters = muscle_parameters(m)
@@ -235,7 +236,7 @@ class WalkPhysics:
         """
         m, d = self.model, self.data
         t = d.time
-        np.minimum(np.maximum(ctrl, 0.0), 1.0, out=d.ctrl)  # = np.clip, at half its call overhead
+        np.minimum(np.maximum(ctrl, 0.0), 1.0, out=self._ctrl)  # = np.clip, at half its call overhead
         mujoco.mj_step2(m, d)
         for _ in range(n_substeps - 1):
             mujoco.mj_step1(m, d)
@@ -272,7 +273,8 @@ class WalkPhysics:
         r_num, r_den, r_sin = self._rot_views
         np.negative(r_num, out=r_num)
         np.arctan2(r_num, r_den, out=self._euler_ac)
-        np.clip(r_sin, -1.0, 1.0, out=r_sin)
+        np.minimum(r_sin, 1.0, out=r_sin)  # np.clip costs several times more per call
+        np.maximum(r_sin, -1.0, out=r_sin)
         np.arcsin(r_sin, out=self._euler_b)
         # fibre state (musclewalk.model.fiber.fiber_state, inlined)
         mtu = self._mtu_work

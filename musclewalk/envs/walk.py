@@ -16,14 +16,17 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from musclewalk.envs.config import MAX_EPISODE_STEPS, WalkConfig
+from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import ObservationLayout
 from musclewalk.envs.physics import WalkPhysics, instrument
-from musclewalk.envs.rewards import effort, goal_reward, imitation_reward, mean_squared_error
+from musclewalk.envs.rewards import goal_reward, imitation_reward
 from musclewalk.model.assets import model_path
 from musclewalk.motion.reference import ReferenceMotion, load_default, load_treadmill
 
 FloatArray = NDArray[np.float64]
+
+#: Steps of reference sampled at reset (most falls come sooner); longer episodes double the table as they go.
+_REFERENCE_CHUNK = 128
 
 
 def load_reference(name: str) -> ReferenceMotion:
@@ -146,6 +149,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._track_pos = np.array([L.index("joint_pos", c) for c in self.tracked_coordinates], dtype=np.intp)
         self._track_vel = np.array([L.index("joint_vel", c) for c in self.tracked_coordinates], dtype=np.intp)
         self._act = L["muscle_activation"].slice
+        self._pelvis_y = L.index("body_pos", "pelvis.y")  # absolute: only x and z are pelvis-relative
         self._track_ref = np.array([self.reference.index(c) for c in self.tracked_coordinates], dtype=np.intp)
         self._vx = L.index("joint_vel", "pelvis_tx")
         self._vz = L.index("joint_vel", "pelvis_tz")
@@ -156,7 +160,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._action_shape = (nu,)
         self.action_space = spaces.Box(0.0, 1.0, (nu,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (p.layout.size,), np.float32)
-        self._ref_pos = np.zeros((MAX_EPISODE_STEPS + 1, len(self.tracked_coordinates)))
+        self._ref_pos = np.zeros((_REFERENCE_CHUNK, len(self.tracked_coordinates)))
         self._ref_vel = np.zeros_like(self._ref_pos)
         self._phase0 = 0.0
         self._steps = 0
@@ -190,7 +194,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                     qpos[m.joint(name).qposadr[0]] += self.np_random.uniform(-s, s)
                     qvel[m.joint(name).dofadr[0]] += self.np_random.uniform(-s, s)
         p.reset(qpos, qvel, activation=None, clearance=0.0)
-        t = np.arange(MAX_EPISODE_STEPS + 1) * self.dt
+        t = np.arange(_REFERENCE_CHUNK) * self.dt  # extended on demand (reference_state)
         ref_pos, ref_vel = self.reference.sample(phase + t / self.reference.cycle_duration, cumulative=True)
         self._ref_pos = ref_pos[:, self._track_ref]
         self._ref_vel = ref_vel[:, self._track_ref]
@@ -204,14 +208,14 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if a.shape != self._action_shape:
             raise ValueError(f"action must have shape {self._action_shape} (one excitation per muscle), "
                              f"got {a.shape}")
-        if np.isnan(a.sum()) and np.isnan(a).any():
+        if math.isnan(np.dot(a, a)):  # NaN propagates through the dot product (a C call, no Python wrapper)
             raise ValueError(f"action contains NaN at muscle index {int(np.flatnonzero(np.isnan(a))[0])}")
         p = self.physics
         blew_up = p.step(a, self.n_substeps)
         self._steps += 1
         obs64 = p.observation(self.config.absolute_positions)
         obs = obs64.astype(np.float32)
-        if blew_up or not math.isfinite(obs64.sum()):
+        if blew_up or not math.isfinite(np.dot(obs64, obs64)):
             info = {"sim_unstable": True, "time": self._steps * self.dt, "phase": self._phase(),
                     "reward_imitation": 0.0, "reward_goal": 0.0, "reward_effort": 0.0}
             return self._last_obs.copy(), 0.0, False, True, info
@@ -242,18 +246,22 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         ``env.physics.observation()``) against the reference at the current step."""
         cfg, k = self.config, self._steps
         ref_pos, ref_vel = self.reference_state(k)
-        mse_pos = mean_squared_error(obs[self._track_pos], ref_pos)
-        mse_vel = mean_squared_error(obs[self._track_vel], ref_vel)
+        e_pos = obs[self._track_pos] - ref_pos
+        e_vel = obs[self._track_vel] - ref_vel
+        n = len(e_pos)
+        mse_pos = float(np.dot(e_pos, e_pos)) / n  # = rewards.mean_squared_error, without its conversions
+        mse_vel = float(np.dot(e_vel, e_vel)) / n
         imitation = imitation_reward(mse_pos, mse_vel, cfg.position_weight, cfg.velocity_weight,
                                      cfg.position_scale, cfg.velocity_scale)
         goal = goal_reward(float(obs[self._vx]), float(obs[self._vz]), self.target_velocity, cfg.goal_scale)
-        eff = effort(obs[self._act])
+        act = obs[self._act]
+        eff = float(np.dot(act, act))  # = rewards.effort
         r_imit = cfg.imitation_weight * imitation
         r_goal = cfg.goal_weight * goal
         r_eff = -cfg.effort_weight * eff
         info = {"reward_imitation": r_imit, "reward_goal": r_goal, "reward_effort": r_eff,
                 "imitation": imitation, "goal": goal, "effort": eff, "mse_pos": mse_pos, "mse_vel": mse_vel,
-                "phase": self._phase(), "time": k * self.dt, "pelvis_height": self.physics.pelvis_height(),
+                "phase": self._phase(), "time": k * self.dt, "pelvis_height": float(obs[self._pelvis_y]),
                 "sim_unstable": False}
         return r_imit + r_goal + r_eff, info
 
