@@ -19,6 +19,7 @@ import numpy as np
 import torch
 
 from musclewalk.encoders import AEConfig, Encoder, VAEConfig, make_encoder
+from musclewalk.encoders.features import inference_module
 
 OBS_DIM = 296
 
@@ -117,11 +118,11 @@ def main() -> None:
     batch = np.ascontiguousarray(X[: a.batch])
     tbatch = torch.from_numpy(batch.copy())
     print(f"\nencoding cost per observation, batch of {a.batch} (us/obs; call time / {a.batch})")
-    head = f"{'kind':5s} {'encode()':>9s} {'torch module':>13s}"
+    head = f"{'kind':5s} {'encode()':>9s} {'SB3 extractor':>13s}"
     head += "".join(f" {'% of ' + k:>22s}" for k in refs)
     print(head)
     for kind, enc in encoders.items():
-        module = enc.torch_module()
+        module = inference_module(enc.torch_module())  # what FrozenEncoderExtractor runs in the policy
 
         def run_module(module=module) -> None:
             with torch.no_grad():
@@ -133,7 +134,8 @@ def main() -> None:
         line += "".join(f" {100 * api / r:10.1f} / {100 * mod / r:9.1f}" for r in refs.values())
         print(line)
     if refs:
-        print("(% columns: encode() / torch module, relative to one env.step; target <= 10 %)")
+        print("(% columns: encode() / the extractor's TorchScript module, relative to one env.step; "
+              "target <= 10 %)")
 
 
 if __name__ == "__main__":

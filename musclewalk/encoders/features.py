@@ -52,10 +52,35 @@ class FrozenEncoderExtractor(BaseFeaturesExtractor):
         self.kind = enc.kind
         self.env_id = enc.env_id
         self.encoder = enc.torch_module()
+        # A TorchScript copy frozen for inference (torch.jit.optimize_for_inference): about a third cheaper per
+        # call on the CPU, which keeps encoding under 10 % of an env.step. Built at the first forward, so from
+        # the weights a loaded policy restores; kept out of the module tree (the state_dict stays the eager one).
+        self.__dict__["_fast"] = None
+        self.register_load_state_dict_post_hook(lambda module, keys: module.__dict__.__setitem__("_fast", None))
+
+    def _fast_encoder(self) -> Any:
+        fast = self.__dict__["_fast"]
+        if fast is None:
+            fast = self.__dict__["_fast"] = inference_module(self.encoder)
+        return fast
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        """(batch, I) raw observations -> (batch, Z) codes."""
-        return self.encoder(observations.float())
+        """(batch, I) raw observations -> (batch, Z) codes. The encoder is frozen; gradients w.r.t. the
+        observations still flow (through the eager module) when the input asks for them."""
+        if observations.device.type != "cpu" or observations.requires_grad:
+            return self.encoder(observations.float())
+        with torch.no_grad():
+            return self._fast_encoder()(observations.float())
+
+
+def inference_module(module: torch.nn.Module) -> Any:
+    """``module`` compiled for CPU inference (TorchScript, ``torch.jit.optimize_for_inference``), or ``module``
+    itself where scripting fails (it is an optimisation only). Call it under ``torch.no_grad()``."""
+    try:
+        with torch.no_grad():
+            return torch.jit.optimize_for_inference(torch.jit.script(module.eval()))
+    except Exception:
+        return module
 
 
 def frozen_encoder_policy_kwargs(encoder_dir: str | os.PathLike[str], **extra: Any) -> dict[str, Any]:
