@@ -81,6 +81,7 @@ class TorchEncoder(Encoder):
         n, bs = len(X), cfg.batch_size
         history: dict[str, list[float]] = {}
         self.history = history
+        best: tuple[float, int, dict[str, torch.Tensor]] | None = None
         for epoch in range(cfg.epochs):
             model.train()
             perm = torch.randperm(n, generator=gen).to(device)
@@ -100,12 +101,18 @@ class TorchEncoder(Encoder):
                 raise FloatingPointError(f"{self.kind} training diverged at epoch {epoch} (loss {logs['train_loss']})")
             for k, v in logs.items():
                 history.setdefault(k, []).append(v)
+            if Xv is not None and cfg.restore_best and (best is None or logs["val_loss"] < best[0]):
+                best = (logs["val_loss"], epoch, {k: v.detach().clone() for k, v in model.state_dict().items()})
             logger.info(
                 "%s epoch %d/%d %s", self.kind, epoch + 1, cfg.epochs, " ".join(f"{k}={v:.5g}" for k, v in logs.items())
             )
             if callback is not None and callback(epoch, logs):
                 logger.info("%s training stopped by callback after epoch %d", self.kind, epoch + 1)
                 break
+        if best is not None:
+            model.load_state_dict(best[2])
+            history["best_epoch"] = [float(best[1])]
+            logger.info("%s: restored the weights of epoch %d (lowest validation loss)", self.kind, best[1] + 1)
 
     def _evaluate_loss(self, model: nn.ModuleDict, X: torch.Tensor) -> dict[str, float]:
         model.eval()

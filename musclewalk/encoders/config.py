@@ -78,6 +78,7 @@ class _NetConfig:
     seed: int = 0
     std_floor: float = DEFAULT_STD_FLOOR
     device: str = "cpu"
+    restore_best: bool = True
 
     def __post_init__(self) -> None:
         _check_common(self)
@@ -106,6 +107,10 @@ class AEConfig(_NetConfig):
         seed: seeds weight init, shuffling and (VAE) reparameterisation noise.
         std_floor: columns whose training std is below this are only centred (std set to 1).
         device: torch device used for training; the fitted encoder always lives on the CPU.
+        restore_best: with validation data, end with the weights of the epoch of lowest validation loss
+            (early stopping without stopping; ``history["best_epoch"]``). The study's 750 epochs overfit the
+            small datasets a 2-core machine collects: measured on 30k reference-policy observations, train MSE
+            0.012 and test MSE 0.20 at the last epoch.
     """
 
 

@@ -229,6 +229,20 @@ def test_callback_and_early_stop(data):
     assert len(enc.history["train_loss"]) == 2
 
 
+def test_restore_best_keeps_the_lowest_validation_epoch(data):
+    """With validation data the fit ends on the weights of the epoch of lowest validation loss: evaluating the
+    restored model on the validation set gives that epoch's loss again (and not the last epoch's)."""
+    enc = make_encoder("ae", AEConfig(epochs=12, batch_size=64, lr=3e-3)).fit(data["train"], data["val"])
+    val = enc.history["val_loss"]
+    best = int(enc.history["best_epoch"][0])
+    assert best == int(np.argmin(val))
+    assert enc.metrics["val"]["mse_mean"] == pytest.approx(val[best], rel=1e-4)
+    last = make_encoder("ae", AEConfig(epochs=12, batch_size=64, lr=3e-3, restore_best=False))
+    last.fit(data["train"], data["val"])
+    assert last.metrics["val"]["mse_mean"] == pytest.approx(last.history["val_loss"][-1], rel=1e-4)
+    assert "best_epoch" not in last.history
+
+
 def test_pca_matches_sklearn_on_zscored_data(fitted, data):
     enc = fitted["pca"]
     Xn_train = enc.normalise(data["train"]).astype(np.float64)
