@@ -20,6 +20,14 @@ from typing import Any, TypeVar
 T = TypeVar("T")
 
 
+def default_mode(path: str | os.PathLike[str], directory: bool = False) -> None:
+    """Give ``path`` the permissions a plain ``open``/``mkdir`` would (0o666 / 0o777 less the umask):
+    ``tempfile.mkstemp``/``mkdtemp`` create 0o600 / 0o700, which would leave artifacts unreadable to others."""
+    mask = os.umask(0)
+    os.umask(mask)
+    os.chmod(path, (0o777 if directory else 0o666) & ~mask)
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename: a reader never
     sees a partial file, and a crash leaves the old file (or none)."""
@@ -31,6 +39,7 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        default_mode(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -41,6 +41,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from musclewalk.configs import default_mode
 from musclewalk.encoders.config import EncoderConfig, config_from_dict, config_to_dict
 from musclewalk.encoders.metrics import ReconstructionStats, per_sample_mse
 from musclewalk.encoders.nets import Standardise, freeze
@@ -252,6 +253,7 @@ def atomic_write_dir(path: Path, write: Callable[[Path], None]) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
     try:
         write(tmp)
+        default_mode(tmp, directory=True)
         for f in tmp.iterdir():
             with open(f, "rb") as fh:
                 os.fsync(fh.fileno())

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from musclewalk.configs import default_mode
 from musclewalk.model.render import RenderingUnavailable
 
 
@@ -68,6 +69,7 @@ def write_animation(frames: list[np.ndarray], path: str | os.PathLike[str], fps:
                     im.set_data(f)
                     writer.grab_frame()
             plt.close(fig)
+        default_mode(tmp)
         os.replace(tmp, out)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -13,6 +13,7 @@ from typing import IO, Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from musclewalk.configs import default_mode
 from musclewalk.training.run import CHECKPOINT_DIR, checkpoints, vecnormalize_for
 from musclewalk.training.vec import REWARD_TERMS
 
@@ -29,6 +30,7 @@ def atomic_save(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]
             write(f)
             f.flush()
             os.fsync(f.fileno())
+        default_mode(tmp)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
