@@ -14,8 +14,9 @@ import os
 import tempfile
 import types
 import typing
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, BinaryIO, TypeVar
 
 T = TypeVar("T")
 
@@ -28,15 +29,15 @@ def default_mode(path: str | os.PathLike[str], directory: bool = False) -> None:
     os.chmod(path, (0o777 if directory else 0o666) & ~mask)
 
 
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename: a reader never
-    sees a partial file, and a crash leaves the old file (or none)."""
+def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], None]) -> Path:
+    """Call ``write(f)`` on a temporary file in ``path``'s folder, then rename it onto ``path``: a reader (or a
+    resumed run) never sees a partial file, and a crash leaves at most a hidden ``.tmp`` file nothing picks up."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         default_mode(tmp)
@@ -45,6 +46,11 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         Path(tmp).unlink(missing_ok=True)
         raise
     return path
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """:func:`atomic_write` of ``data``."""
+    return atomic_write(path, lambda f: f.write(data))
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
@@ -130,15 +136,24 @@ def dataclass_from_namespace(cls: type[T], ns: argparse.Namespace, base: T | Non
     return cls(**values)
 
 
-def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
-    """Read a JSON config for dataclass ``cls``; unknown keys are an error naming them and the file."""
+def read_json_object(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """A JSON config file's top-level object; a missing file, bad JSON or a non-object is an error naming it."""
     path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"config file {path} does not exist")
     try:
         raw = json.loads(path.read_text())
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON: {exc}") from exc
     if not isinstance(raw, dict):
         raise ValueError(f"{path}: a config must be a JSON object")
+    return raw
+
+
+def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
+    """Read a JSON config for dataclass ``cls``; unknown keys are an error naming them and the file."""
+    path = Path(path)
+    raw = read_json_object(path)
     names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(raw) - names)
     if unknown:

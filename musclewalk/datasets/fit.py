@@ -10,12 +10,12 @@ and row count).
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from musclewalk.configs import read_json_object
 from musclewalk.datasets.collect import Dataset, load_dataset
 from musclewalk.datasets.preprocess import PreprocessConfig, Preprocessed, preprocess
 
@@ -33,14 +33,7 @@ def read_fit_config(path: str | os.PathLike[str], kind: str) -> tuple[dict[str, 
     Unknown keys are a ValueError naming them and the file.
     """
     p = Path(path)
-    if not p.is_file():
-        raise FileNotFoundError(f"config file {p} does not exist")
-    try:
-        raw = json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p}: not valid JSON: {exc}") from exc
-    if not isinstance(raw, dict):
-        raise ValueError(f"{p}: a config must be a JSON object")
+    raw = read_json_object(p)
     enc_names = encoder_config_fields(kind)
     pre_names = {f.name for f in dataclasses.fields(PreprocessConfig)}
     unknown = sorted(set(raw) - enc_names - pre_names)

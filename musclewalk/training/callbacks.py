@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import os
 import pickle
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
@@ -13,7 +12,7 @@ from typing import IO, Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
-from musclewalk.configs import default_mode
+from musclewalk.configs import atomic_write
 from musclewalk.training.run import CHECKPOINT_DIR, checkpoints, vecnormalize_for
 from musclewalk.training.vec import REWARD_TERMS
 
@@ -22,20 +21,7 @@ def atomic_save(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]
     """Call ``write(file)`` on a temporary file ``.<name>.<random>.tmp`` next to ``path``, fsync it and rename it
     to ``path``: a reader (or a resumed run) never sees a partial file, and a crash leaves only a hidden
     ``.tmp`` file that nothing picks up."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
-            os.fsync(f.fileno())
-        default_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return atomic_write(path, write)
 
 
 def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path], None] | None = None) -> Path:

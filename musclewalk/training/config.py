@@ -194,16 +194,9 @@ class TrainConfig:
 
 def load_train_config(path: str | os.PathLike[str]) -> TrainConfig:
     """Read a JSON config file (any subset of the fields); errors name the field and the file."""
-    import json
+    from musclewalk.configs import read_json_object
 
-    path = Path(path)
-    try:
-        raw = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON: {exc}") from exc
-    if not isinstance(raw, dict):
-        raise ValueError(f"{path}: a config must be a JSON object")
-    return TrainConfig.from_dict(raw, source=str(path))
+    return TrainConfig.from_dict(read_json_object(path), source=str(path))
 
 
 def _check_types(cfg: TrainConfig) -> None:
