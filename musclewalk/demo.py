@@ -49,7 +49,7 @@ class DemoConfig:
     max_episode_steps: int = field(default=200, metadata={"help": "episode length limit (steps of 0.01 s)"})
     ae_epochs: int = field(default=300, metadata={"help": "stage 1: AE epochs (the study: 750)"})
     latent_epochs: int = field(default=50, metadata={"help": "stage 1: epochs of the 2-D AE / VAE of the plot"})
-    ppo_timesteps: int = field(default=61440, metadata={"help": "stage 2: PPO environment steps"})
+    ppo_timesteps: int = field(default=163840, metadata={"help": "stage 2: PPO environment steps"})
     n_envs: int = field(default=4, metadata={"help": "stage 2: parallel environments"})
     n_steps: int = field(default=1024, metadata={"help": "stage 2: PPO steps per env per rollout"})
     eval_episodes: int = field(default=3, metadata={"help": "stage 2: evaluation episodes"})
