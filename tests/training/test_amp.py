@@ -267,3 +267,28 @@ def test_ppo_learns_with_amp(env2d, tmp_path, encoder):
         assert all(math.isfinite(float(r[key])) for r in rows), key
     assert (tmp_path / "amp.pt").is_file() and (tmp_path / "ckpt" / "amp_128_steps.pt").is_file()
     assert AMP.load(tmp_path / "amp.pt").n_updates == amp.n_updates
+
+
+def test_combined_reward_reaches_ppo_rollout_buffer(env2d):
+    """PPO computes its advantages from the AMP reward: the rollout buffer holds w_G * goal + w_S * style for every
+    step (recorded from the infos the wrapper writes), not the env's imitation reward."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Record(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.amp, self.env = [], []
+
+        def _on_step(self) -> bool:
+            self.amp.append([i["amp_reward"] for i in self.locals["infos"]])
+            self.env.append([i["env_reward"] for i in self.locals["infos"]])
+            return True
+
+    amp = AMP.from_env(env2d, SMALL, seed=0)
+    model = PPO("MlpPolicy", AMPRewardWrapper(_venv(steps=40), amp), n_steps=16, batch_size=16, n_epochs=1,
+                policy_kwargs={"net_arch": [8]}, seed=0, device="cpu")
+    rec = Record()
+    model.learn(16, callback=rec)  # one rollout: the buffer is still that rollout's
+    buf = model.rollout_buffer.rewards  # (n_steps, n_envs)
+    np.testing.assert_allclose(buf, np.asarray(rec.amp, dtype=np.float32), rtol=1e-6)
+    assert not np.allclose(buf, np.asarray(rec.env, dtype=np.float32))
