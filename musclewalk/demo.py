@@ -173,8 +173,10 @@ def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
                        batch_size=min(512, cfg.n_envs * cfg.n_steps),
                        total_timesteps=cfg.ppo_timesteps, checkpoint_freq=max(cfg.ppo_timesteps // 2, 1),
                        progress_bar=False, torch_threads=cfg.torch_threads)
-    if not (run / MODEL_FILE).is_file():
-        resume(run) if (run / "config.json").is_file() else train(tcfg, run)
+    if (run / "config.json").is_file() and not (run / MODEL_FILE).is_file():
+        resume(run)  # an interrupted demo
+    elif not (run / MODEL_FILE).is_file():
+        train(tcfg, run)
     train_wall = time.perf_counter() - t0
     ev_path = evaluate_run(run, cfg.eval_episodes, seed=cfg.seed)
     ev = load_evaluation(ev_path)

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes, atomic_write_json
+from musclewalk.configs import atomic_write_bytes, atomic_write_json, read_json_object
 
 DATASET_FILE = "dataset.json"
 SHARD_DIR = "shards"
@@ -329,10 +329,7 @@ def read_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
         raise FileNotFoundError(f"dataset directory {d} does not exist")
     if not path.is_file():
         raise FileNotFoundError(f"{d} is not a musclewalk dataset: {path} is missing")
-    try:
-        meta = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON: {exc}") from exc
+    meta = read_json_object(path)
     if meta.get("kind") != DATASET_KIND or meta.get("format") != DATASET_FORMAT:
         raise ValueError(f"{path}: not a format-{DATASET_FORMAT} {DATASET_KIND} file "
                          f"(kind {meta.get('kind')!r}, format {meta.get('format')!r})")

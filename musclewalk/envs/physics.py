@@ -157,6 +157,7 @@ class WalkPhysics:
         jp, jv = L["joint_pos"], L["joint_vel"]
         self._const_idx = np.concatenate([jp.start + np.flatnonzero(~free), jv.start + np.flatnonzero(~free)])
         self._const_val = np.concatenate([locked[~free], np.zeros(int((~free).sum()))])
+        self._locked, self._locked_values = ~free, locked[~free]
         # Euler angles from xmat entries (5, n_bodies): R12, R01, R22, R00, R02
         self._rot_idx = buf.at("xmat", 9 * ids[None, :] + np.array([5, 1, 8, 0, 2])[:, None])
         # fibre state from the musculotendon state (3, nu)
@@ -247,12 +248,16 @@ class WalkPhysics:
 
     # -- read-outs -------------------------------------------------------------------------------------
     def coordinate_values(self) -> FloatArray:
-        """OpenSim coordinate values, shape ``(17,)``, rad / m (locked ones at their values)."""
-        return self.observation(absolute_positions=True)[self.layout["joint_pos"].slice].copy()
+        """OpenSim coordinate values, shape ``(17,)``, rad / m (locked ones at their values; a new array)."""
+        q = self._buf.flat[self._obs_idx[self.layout["joint_pos"].slice]]
+        q[self._locked] = self._locked_values
+        return q
 
     def coordinate_speeds(self) -> FloatArray:
-        """OpenSim coordinate speeds, shape ``(17,)``, rad/s / m/s (0 for locked ones)."""
-        return self.observation()[self.layout["joint_vel"].slice].copy()
+        """OpenSim coordinate speeds, shape ``(17,)``, rad/s / m/s (0 for locked ones; a new array)."""
+        qd = self._buf.flat[self._obs_idx[self.layout["joint_vel"].slice]]
+        qd[self._locked] = 0.0
+        return qd
 
     def pelvis_height(self) -> float:
         """Height of the pelvis origin above the ground (m)."""

@@ -7,13 +7,12 @@ Needs an OpenGL backend (``MUJOCO_GL=egl`` or ``osmesa`` without a display); oth
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from musclewalk.configs import default_mode
+from musclewalk.configs import atomic_path
 from musclewalk.model.render import RenderingUnavailable
 
 
@@ -39,10 +38,7 @@ def write_animation(frames: list[np.ndarray], path: str | os.PathLike[str], fps:
         raise ValueError(f"--out must end in .gif or .mp4, got {out.name!r}")
     if not frames:
         raise ValueError("no frames to write")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=suffix, dir=out.parent)
-    os.close(fd)
-    try:
+    with atomic_path(out, suffix) as tmp:
         if suffix == ".gif":
             from PIL import Image
 
@@ -69,11 +65,6 @@ def write_animation(frames: list[np.ndarray], path: str | os.PathLike[str], fps:
                     im.set_data(f)
                     writer.grab_frame()
             plt.close(fig)
-        default_mode(tmp)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return out
 
 

@@ -9,12 +9,11 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
-import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from musclewalk.configs import atomic_write
 from musclewalk.training.run import CHECKPOINT_DIR, checkpoints, vecnormalize_for
-from musclewalk.training.vec import REWARD_TERMS
+from musclewalk.training.vec import REWARD_TERMS, TermMeans
 
 
 def atomic_save(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
@@ -52,28 +51,20 @@ class RewardTermsCallback(BaseCallback):
     def __init__(self, terms: tuple[str, ...] = REWARD_TERMS, verbose: int = 0) -> None:
         super().__init__(verbose)
         self.terms = terms
-        self._sum = np.zeros(len(terms))
-        self._n = np.zeros(len(terms))
+        self._stats = TermMeans(terms)
 
     def _on_rollout_start(self) -> None:
-        self._sum[:] = 0.0
-        self._n[:] = 0.0
+        self._stats.reset()
 
     def _on_step(self) -> bool:
         for info in self.locals.get("infos", ()):
-            for j, k in enumerate(self.terms):
-                v = info.get(k)
-                if v is not None:
-                    v = float(v)
-                    if math.isfinite(v):
-                        self._sum[j] += v
-                        self._n[j] += 1
+            self._stats.add(info)
         return True
 
     def _on_rollout_end(self) -> None:
-        for j, k in enumerate(self.terms):
-            if self._n[j]:
-                self.logger.record(f"reward_terms/{k}", float(self._sum[j] / self._n[j]))
+        for k, v in self._stats.means().items():
+            if not math.isnan(v):
+                self.logger.record(f"reward_terms/{k}", v)
 
 
 class AtomicCheckpointCallback(BaseCallback):

@@ -38,6 +38,32 @@ REWARD_TERMS: tuple[str, ...] = ("reward_imitation", "reward_goal", "reward_effo
 #: The Monitor CSV's extra columns.
 MONITOR_KEYWORDS: tuple[str, ...] = tuple(f"ep_{k}" for k in REWARD_TERMS)
 
+class TermMeans:
+    """Running means of named scalar terms read from step infos: a missing, None or non-finite value is left
+    out of its term's mean (NaN if a term was never seen)."""
+
+    def __init__(self, terms: tuple[str, ...]) -> None:
+        self.terms = terms
+        self.sum = np.zeros(len(terms))
+        self.n = np.zeros(len(terms))
+
+    def reset(self) -> None:
+        self.sum[:] = 0.0
+        self.n[:] = 0.0
+
+    def add(self, info: dict[str, Any]) -> None:
+        for j, k in enumerate(self.terms):
+            v = info.get(k)
+            if v is not None:
+                v = float(v)
+                if math.isfinite(v):
+                    self.sum[j] += v
+                    self.n[j] += 1
+
+    def means(self) -> dict[str, float]:
+        return {k: float(self.sum[j] / self.n[j]) if self.n[j] else math.nan for j, k in enumerate(self.terms)}
+
+
 class RewardTermStats(gym.Wrapper):  # type: ignore[type-arg]
     """Adds the episode means of the reward terms to the info of an episode's last step (``ep_<term>``; a term
     missing on a step -- the raw terms on a ``sim_unstable`` step -- is left out of its mean, NaN if never seen;
@@ -46,31 +72,20 @@ class RewardTermStats(gym.Wrapper):  # type: ignore[type-arg]
     def __init__(self, env: gym.Env, terms: tuple[str, ...] = REWARD_TERMS) -> None:
         super().__init__(env)
         self.terms = terms
-        self._sum = np.zeros(len(terms))
-        self._n = np.zeros(len(terms))
+        self._stats = TermMeans(terms)
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
-        self._sum[:] = 0.0
-        self._n[:] = 0.0
+        self._stats.reset()
         return self.env.reset(**kwargs)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        for j, k in enumerate(self.terms):
-            v = info.get(k)
-            if v is not None:
-                v = float(v)
-                if math.isfinite(v):
-                    self._sum[j] += v
-                    self._n[j] += 1
+        self._stats.add(info)
         if terminated or truncated:
-            with np.errstate(invalid="ignore", divide="ignore"):
-                means = self._sum / self._n
-            for j, k in enumerate(self.terms):
-                info[f"ep_{k}"] = float(means[j]) if self._n[j] else math.nan
+            for k, v in self._stats.means().items():
+                info[f"ep_{k}"] = v
             if "sim_unstable" in self.terms:
-                j = self.terms.index("sim_unstable")
-                info["ep_sim_unstable"] = float(self._sum[j] > 0)
+                info["ep_sim_unstable"] = float(self._stats.sum[self.terms.index("sim_unstable")] > 0)
         return obs, reward, terminated, truncated, info
 
 
