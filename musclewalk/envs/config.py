@@ -41,6 +41,9 @@ class WalkConfig:
     min_pelvis_height: float = field(default=0.6, metadata={"help": "terminate when the pelvis origin is lower (m)"})
     init: str = field(default="default", metadata={
         "help": "'default': OpenSim default pose, feet on the ground; 'reference': reference at a random phase"})
+    init_activation: float = field(default=0.0, metadata={
+        "help": "every muscle's activation at reset (0..1; the fibres start in equilibrium with it where tendons "
+                "are elastic). A reflex controller's positive force feedback needs > 0 to start (e.g. 0.05)"})
     reset_noise_scale: float = field(default=0.0, metadata={
         "help": "uniform noise (+-, rad and rad/s) added to the free rotational coordinates at reset"})
     absolute_positions: bool = field(default=False, metadata={
@@ -63,6 +66,8 @@ class WalkConfig:
             raise ValueError(f"init must be 'default' or 'reference', got {self.init!r}")
         if self.physics not in PHYSICS:
             raise ValueError(f"physics must be {' or '.join(map(repr, PHYSICS))}, got {self.physics!r}")
+        if not (math.isfinite(self.init_activation) and 0.0 <= self.init_activation <= 1.0):
+            raise ValueError(f"init_activation must be in [0, 1], got {self.init_activation!r}")
         if not (self.control_dt > 0 and math.isfinite(self.control_dt)):
             raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
         for f in ("imitation_weight", "goal_weight", "effort_weight", "position_weight", "velocity_weight",

@@ -111,7 +111,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ## Starting state
     ``init='default'``: OpenSim's default pose, lowered so the foot spheres touch the ground, at rest, phase 0.
     ``init='reference'``: the reference cycle at a uniformly random phase, with its velocities (reference state
-    initialisation), feet on the ground. ``reset_noise_scale`` adds uniform noise to the rotational coordinates
+    initialisation), feet on the ground. Every muscle starts at activation ``init_activation`` (default 0).
+    ``reset_noise_scale`` adds uniform noise to the rotational coordinates
     and their speeds. ``reset(options={"phase": p})`` fixes the phase.
 
     ## Episode end
@@ -201,7 +202,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                 if m.jnt_type[m.joint(name).id] == mujoco.mjtJoint.mjJNT_HINGE:
                     qpos[m.joint(name).qposadr[0]] += self.np_random.uniform(-s, s)
                     qvel[m.joint(name).dofadr[0]] += self.np_random.uniform(-s, s)
-        p.reset(qpos, qvel, activation=None, clearance=0.0)
+        p.reset(qpos, qvel, activation=cfg.init_activation, clearance=0.0)
         t = np.arange(_REFERENCE_CHUNK) * self.dt  # extended on demand (reference_state)
         ref_pos, ref_vel = self.reference.sample(phase + t / self.reference.cycle_duration, cumulative=True)
         self._ref_pos = ref_pos[:, self._track_ref]
