@@ -7,7 +7,8 @@ Prints, per registered id:
   figure; ``with resets`` includes them, as a training run sees them.
 - raw physics over the same simulated time (same model, same control rate, random excitations), measured in
   the same run, and the overhead ratio ``env / raw`` (target <= 1.3). Raw physics is the env's own stepping
-  without the env: ``HillStepper.step`` for musclewalk's physics (v1), ``mj_step`` for the MJCF as built (v0).
+  without the env: ``ThelenStepper.step`` for v2's physics, ``HillStepper.step`` for v1's, ``mj_step`` for the MJCF
+  as built (v0).
 - a 2-worker ``SubprocVecEnv`` and a 2-worker ``DummyVecEnv`` (total env steps/s, simulated s per wall s).
 
     python benchmarks/bench_env.py [--steps 20000] [--ids musclewalk/Walk3D-v1]
@@ -29,7 +30,7 @@ import musclewalk.envs  # noqa: E402,F401  (registers the ids)
 from musclewalk.envs import ENV_IDS  # noqa: E402
 from musclewalk.envs.physics import instrument  # noqa: E402
 from musclewalk.model.assets import resolve_model  # noqa: E402
-from musclewalk.model.stepping import HillStepper  # noqa: E402
+from musclewalk.model.stepping import make_stepper  # noqa: E402
 
 
 def env_throughput(env_id: str, steps: int) -> dict[str, float]:
@@ -56,7 +57,7 @@ def env_throughput(env_id: str, steps: int) -> dict[str, float]:
     m = instrument(mujoco.MjSpec.from_file(str(resolve_model(u.config.model)))).compile()
     d = mujoco.MjData(m)
     d.qpos[:] = u.physics.data.qpos
-    stepper = HillStepper(m, d) if u.physics.stepper is not None else None
+    stepper = make_stepper(u.physics.scheme, m, d)
     if stepper is not None:
         stepper.forward()
     else:

@@ -1,10 +1,11 @@
 """Raw physics throughput of the musclewalk models on one core, under random excitations.
 
 Prints MuJoCo steps/s and simulated seconds per wall-clock second for the 3-D and planar models, each stepped
-two ways: with musclewalk's physics (``HillStepper``: the environments' v1 stepping, discrete integrator, the
-muscles' damping on the joints) and as built (plain ``mj_step``: MuJoCo's muscles, implicitfast), and, when
+three ways: with v2's physics (``ThelenStepper``: Thelen2003 muscles with elastic tendons and exact activation on
+musclewalk's stepping), with v1's (``HillStepper``: discrete integrator, the rigid-tendon muscles' damping on the
+joints) and as built (plain ``mj_step``: MuJoCo's muscles, implicitfast), and, when
 the reference folder ``../shared/reference/mjcf`` is present, for MyoConverter's "cvt3" 3-D conversion of the
-same OpenSim model measured in the same run (ratio = musclewalk / cvt3). Excitations are uniform random in
+same OpenSim model measured in the same run (ratios = musclewalk / cvt3). Excitations are uniform random in
 [0, 1], changed every 0.01 s; each model is reset to standing first.
 
     python benchmarks/bench_sim.py [--seconds 20]
@@ -22,17 +23,17 @@ import numpy as np
 
 from musclewalk.model.assets import model_path
 from musclewalk.model.simulate import standing_state
-from musclewalk.model.stepping import HillStepper
+from musclewalk.model.stepping import make_stepper
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "mjcf"
 
 
 def throughput(model: mujoco.MjModel, seconds: float, standing: bool,
-               hill: bool = False) -> tuple[float, float]:
-    """(steps per wall s, simulated s per wall s) over ``seconds`` of simulated time; ``hill``: step with
-    :class:`~musclewalk.model.stepping.HillStepper` (which converts ``model``)."""
+               physics: str = "mujoco") -> tuple[float, float]:
+    """(steps per wall s, simulated s per wall s) over ``seconds`` of simulated time, stepped with ``physics``
+    (:func:`~musclewalk.model.stepping.make_stepper`, which converts ``model``; ``"mujoco"``: ``mj_step``)."""
     d = mujoco.MjData(model)
-    stepper = HillStepper(model, d) if hill else None
+    stepper = make_stepper(physics, model, d)
     if standing:
         standing_state(model, d)
     elif model.nkey:
@@ -60,9 +61,10 @@ def main() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     rows = []
     for name in ("gait14dof22musc", "gait14dof22musc_planar"):
-        for hill, how in ((True, "musclewalk physics"), (False, "as built, mj_step")):
+        for physics, how in (("thelen", "v2 physics, elastic tendons"), ("musclewalk", "v1 physics"),
+                             ("mujoco", "as built, mj_step")):
             m = mujoco.MjModel.from_xml_path(str(model_path(name)))
-            rows.append((f"{name} ({how})", m.opt.timestep, m.nv, *throughput(m, a.seconds, True, hill)))
+            rows.append((f"{name} ({how})", m.opt.timestep, m.nv, *throughput(m, a.seconds, True, physics)))
     cvt = REFERENCE / "gait14dof22musc_cvt3_Right_Toeless_3D.xml"
     if cvt.exists():
         m = mujoco.MjModel.from_xml_path(str(cvt))
@@ -71,8 +73,10 @@ def main() -> None:
     for name, dt, nv, sps, rtf in rows:
         print(f"{name:50s} {dt:7.4f} {nv:4d} {sps:10.0f} {rtf:15.1f}")
     if cvt.exists():
-        print(f"ratio 3-D musclewalk / cvt3 (same run): {rows[0][4] / rows[-1][4]:.1f}x")
-    print("targets: >= 200 sim s / wall s for the 3-D model (OpenSim 4.6: ~2.1; cvt3: ~15 on this machine)")
+        print(f"ratio 3-D musclewalk / cvt3 (same run): v2 {rows[0][4] / rows[-1][4]:.1f}x, "
+              f"v1 {rows[1][4] / rows[-1][4]:.1f}x")
+    print("targets: >= 200 sim s / wall s for the 3-D model with v1's physics, >= 10x cvt3 with v2's (OpenSim 4.6: "
+          "~2.1 sim s / wall s)")
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from musclewalk.model.assets import load_model
 from musclewalk.model.kinematics import couplings
 from musclewalk.model.mjcf_build import integrator_enum
 from musclewalk.model.simulate import constant_excitation, random_excitation, simulate, standing_state
-from musclewalk.model.stepping import PHYSICS, HillStepper
+from musclewalk.model.stepping import PHYSICS, make_stepper
 
 
 def coupling_drift(model: mujoco.MjModel, qpos: list[np.ndarray]) -> str:
@@ -48,7 +48,7 @@ def main() -> None:
     a = p.parse_args()
     m = load_model()
     d = mujoco.MjData(m)
-    stepper = HillStepper(m, d) if a.physics == "musclewalk" else None
+    stepper = make_stepper(a.physics, m, d)
     if a.integrator:
         if stepper is not None:
             p.error("--integrator goes with --physics mujoco")

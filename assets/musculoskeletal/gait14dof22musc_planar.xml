@@ -375,27 +375,49 @@
     <numeric name="locked_hip_rotation_l" size="1" data="0"/>
     <numeric name="locked_lumbar_extension" size="1" data="-0.0872665"/>
     <numeric name="opensim_muscle_abd_r" size="5" data="4460.29 0.0845 0.053 0 15"/>
+    <numeric name="opensim_thelen_abd_r" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_add_r" size="5" data="3931.8 0.087 0.06 0.0872665 15"/>
+    <numeric name="opensim_thelen_add_r" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_hamstrings_r" size="5" data="4105.47 0.069 0.349 0.261799 15"/>
+    <numeric name="opensim_thelen_hamstrings_r" size="11" data="0.01 0.04 0.049 0.8 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_bifemsh_r" size="5" data="557.115 0.11 0.117 0.401426 15"/>
+    <numeric name="opensim_thelen_bifemsh_r" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_glut_max_r" size="5" data="3337.58 0.157 0.048 0 15"/>
+    <numeric name="opensim_thelen_glut_max_r" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_iliopsoas_r" size="5" data="2697.34 0.117 0.13 0.139626 15"/>
+    <numeric name="opensim_thelen_iliopsoas_r" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_rect_fem_r" size="5" data="2191.74 0.076 0.346 0.0872665 15"/>
+    <numeric name="opensim_thelen_rect_fem_r" size="11" data="0.01 0.04 0.049 1 0.45 9 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_vasti_r" size="5" data="9593.95 0.099 0.102 0.0523599 15"/>
+    <numeric name="opensim_thelen_vasti_r" size="11" data="0.01 0.04 0.049 1 0.45 9 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_gastroc_r" size="5" data="4690.57 0.051 0.384 0.296706 15"/>
+    <numeric name="opensim_thelen_gastroc_r" size="11" data="0.01 0.04 0.1 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_soleus_r" size="5" data="7925 0.044 0.244 0.436332 15"/>
+    <numeric name="opensim_thelen_soleus_r" size="11" data="0.01 0.04 0.1 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_tib_ant_r" size="5" data="2116.82 0.068 0.238 0.0872665 15"/>
+    <numeric name="opensim_thelen_tib_ant_r" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_abd_l" size="5" data="4460.29 0.0845 0.053 0 15"/>
+    <numeric name="opensim_thelen_abd_l" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_add_l" size="5" data="3931.8 0.087 0.06 0.0872665 15"/>
+    <numeric name="opensim_thelen_add_l" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_hamstrings_l" size="5" data="4105.47 0.069 0.349 0.261799 15"/>
+    <numeric name="opensim_thelen_hamstrings_l" size="11" data="0.01 0.04 0.049 0.8 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_bifemsh_l" size="5" data="557.115 0.11 0.117 0.401426 15"/>
+    <numeric name="opensim_thelen_bifemsh_l" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_glut_max_l" size="5" data="3337.58 0.157 0.048 0 15"/>
+    <numeric name="opensim_thelen_glut_max_l" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_iliopsoas_l" size="5" data="2697.34 0.117 0.13 0.139626 15"/>
+    <numeric name="opensim_thelen_iliopsoas_l" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_rect_fem_l" size="5" data="2191.74 0.076 0.346 0.0872665 15"/>
+    <numeric name="opensim_thelen_rect_fem_l" size="11" data="0.01 0.04 0.049 1 0.45 9 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_vasti_l" size="5" data="9593.95 0.099 0.102 0.0523599 15"/>
+    <numeric name="opensim_thelen_vasti_l" size="11" data="0.01 0.04 0.049 1 0.45 9 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_gastroc_l" size="5" data="4690.57 0.051 0.384 0.296706 15"/>
+    <numeric name="opensim_thelen_gastroc_l" size="11" data="0.01 0.04 0.1 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_soleus_l" size="5" data="7925 0.044 0.244 0.436332 15"/>
+    <numeric name="opensim_thelen_soleus_l" size="11" data="0.01 0.04 0.1 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <numeric name="opensim_muscle_tib_ant_l" size="5" data="2116.82 0.068 0.238 0.0872665 15"/>
+    <numeric name="opensim_thelen_tib_ant_l" size="11" data="0.01 0.04 0.049 0.6 0.45 5 0.25 1.4 0.95 0.01 1.47063"/>
     <text name="musclewalk_source" data="gait14dof22musc_planar_20170320.osim"/>
     <text name="musclewalk_version" data="0.1.0"/>
     <text name="opensim_coordinates" data="pelvis_tilt,pelvis_list,pelvis_rotation,pelvis_tx,pelvis_ty,pelvis_tz,hip_flexion_r,hip_adduction_r,hip_rotation_r,knee_angle_r,ankle_angle_r,hip_flexion_l,hip_adduction_l,hip_rotation_l,knee_angle_l,ankle_angle_l,lumbar_extension"/>

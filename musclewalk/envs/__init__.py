@@ -6,8 +6,11 @@
 
 Ids (all built from one :class:`~musclewalk.envs.config.WalkConfig`):
 
-- ``musclewalk/Walk3D-v1``: the 3-D gait14dof22musc (14 DoF, 22 muscles), musclewalk's physics.
-- ``musclewalk/Walk2D-v1``: the planar gait14dof22musc (9 DoF, 22 muscles), musclewalk's physics.
+- ``musclewalk/Walk3D-v2``: the 3-D gait14dof22musc (14 DoF, 22 muscles), musclewalk's physics with OpenSim's
+  Thelen2003 muscles: elastic tendons (fibre length a state), exact activation dynamics (``physics="thelen"``).
+- ``musclewalk/Walk2D-v2``: the planar gait14dof22musc (9 DoF, 22 muscles), the same physics.
+- ``musclewalk/Walk3D-v1``, ``musclewalk/Walk2D-v1``: musclewalk's stepping with MuJoCo's rigid-tendon muscle
+  curves fitted to Thelen's (``physics="musclewalk"``).
 - ``musclewalk/Walk3D-v0``, ``musclewalk/Walk2D-v0``: the same with ``physics="mujoco"`` (the MJCF's own
   MuJoCo muscles under implicitfast), kept so that v0 results reproduce.
 """
@@ -22,6 +25,8 @@ from musclewalk.envs.walk import WalkEnv
 
 #: Registered ids and the WalkConfig fields each sets (the rest are the defaults).
 ENV_IDS: dict[str, dict[str, str]] = {
+    "musclewalk/Walk3D-v2": {"model": "gait14dof22musc", "physics": "thelen"},
+    "musclewalk/Walk2D-v2": {"model": "gait14dof22musc_planar", "physics": "thelen"},
     "musclewalk/Walk3D-v1": {"model": "gait14dof22musc"},
     "musclewalk/Walk2D-v1": {"model": "gait14dof22musc_planar"},
     "musclewalk/Walk3D-v0": {"model": "gait14dof22musc", "physics": "mujoco"},

@@ -33,7 +33,7 @@ from musclewalk.model.buffers import FlatView
 from musclewalk.model.fiber import muscle_parameters
 from musclewalk.model.kinematics import apply_couplings, coordinate_reader
 from musclewalk.model.simulate import contact_geoms
-from musclewalk.model.stepping import PHYSICS, HillStepper
+from musclewalk.model.stepping import PHYSICS, ThelenStepper, make_stepper
 
 FloatArray = NDArray[np.float64]
 
@@ -93,8 +93,10 @@ class WalkPhysics:
             :func:`instrument`.
         bodies: the bodies of the observation (default :data:`~musclewalk.envs.layout.BODIES`).
         physics: ``"musclewalk"`` (default): :class:`~musclewalk.model.stepping.HillStepper` steps the model
-            (converted in place: discrete integrator, the muscles' damping on the joints); ``"mujoco"``: plain
-            ``mj_step`` of the model as built (MuJoCo's muscles, its own integrator).
+            (converted in place: discrete integrator, the muscles' damping on the joints); ``"thelen"``: the same
+            scheme with OpenSim's Thelen2003 muscles, elastic tendons and exact activation
+            (:class:`~musclewalk.model.stepping.ThelenStepper`; the fibre read-outs come from its fibre state);
+            ``"mujoco"``: plain ``mj_step`` of the model as built (MuJoCo's muscles, its own integrator).
     """
 
     _ARRAYS = ("qpos", "qvel", "act", "xpos", "xmat", "cvel", "subtree_com", "actuator_length",
@@ -106,7 +108,7 @@ class WalkPhysics:
         self.model = model
         self.data = mujoco.MjData(model)
         self.scheme = physics
-        self.stepper = HillStepper(model, self.data) if physics == "musclewalk" else None
+        self.stepper = make_stepper(physics, model, self.data)
         self._ctrl = self.data.ctrl  # a view: MjData's attribute access builds a new one on every call
         m = model
         self.muscles = tuple(m.actuator(i).name for i in range(m.nu))
@@ -173,8 +175,10 @@ class WalkPhysics:
                                                                        L.index("joint_pos", "pelvis_tz")]
         px, pz = buf.at("xpos", 3 * self._pelvis), buf.at("xpos", 3 * self._pelvis + 2)
         self._rel = np.array([rel_x + rel_z, [px] * len(rel_x) + [pz] * len(rel_z)], dtype=np.intp)
-        self._plan = (self._obs_idx, const_idx, const_val, rot_idx, rot_at, mtu_idx, fib_at, fib_prm, grf_idx,
-                      grf_at, self._rel)
+        # elastic tendons: the fibre is the stepper's state (rows force, length, velocity), else rigid read-outs
+        fib_src = self.stepper.fiber if isinstance(self.stepper, ThelenStepper) else np.zeros((3, 0))
+        self._plan = (self._obs_idx, const_idx, const_val, rot_idx, rot_at, mtu_idx, fib_at, fib_prm, fib_src,
+                      grf_idx, grf_at, self._rel)
 
     # -- state ---------------------------------------------------------------------------------------
     @property

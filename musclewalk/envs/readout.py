@@ -24,9 +24,23 @@ IntArray = NDArray[np.intp]
 
 
 @njit(cache=True, nogil=True)
+def _rigid_fibres(flat: FloatArray, obs: FloatArray, mtu: IntArray, fib_at: IntArray,
+                  fib_prm: FloatArray) -> None:  # pragma: no cover (compiled)
+    """The rigid-tendon fibre read-out of :func:`observe` (its ``mtu``, ``fib_at``, ``fib_prm``)."""
+    for j in range(mtu.shape[1]):
+        x = max(flat[mtu[0, j]] - fib_prm[0, j], fib_prm[2, j])
+        lf = math.hypot(x, fib_prm[1, j])
+        cos_a = x / lf
+        obs[fib_at[0, j]] = -flat[mtu[2, j]] / cos_a
+        obs[fib_at[1, j]] = lf
+        obs[fib_at[2, j]] = flat[mtu[1, j]] * cos_a
+
+
+@njit(cache=True, nogil=True)
 def observe(flat: FloatArray, obs: FloatArray, gather: IntArray, const_at: IntArray, const_val: FloatArray,
             rot: IntArray, rot_at: IntArray, mtu: IntArray, fib_at: IntArray, fib_prm: FloatArray,
-            grf: IntArray, grf_at: IntArray, rel: IntArray, relative: bool) -> None:  # pragma: no cover (compiled)
+            fib_src: FloatArray, grf: IntArray, grf_at: IntArray, rel: IntArray,
+            relative: bool) -> None:  # pragma: no cover (compiled)
     """Fill ``obs`` (shape ``(n,)``) from ``flat`` (the float64 view of ``mjData``'s buffer).
 
     Args:
@@ -41,6 +55,9 @@ def observe(flat: FloatArray, obs: FloatArray, gather: IntArray, const_at: IntAr
             smallest fibre projection (m). Rigid tendon, constant-thickness pennation: with
             ``x = max(l_MT - l_TS, eps)``, ``l_f = hypot(x, w)``, ``cos(alpha) = x / l_f``,
             ``v_f = v_MT cos(alpha)``, ``F_f = -F_actuator / cos(alpha)``.
+        fib_src: shape ``(>= 3, nu)`` or ``(3, 0)``: where the fibre is a state of its own (elastic tendons,
+            :class:`~musclewalk.model.stepping.ThelenStepper`), its rows fibre force (N), length (m) and velocity
+            (m/s) are copied instead of the rigid-tendon values above.
         grf: shape ``(2, 12)`` per foot: flat indices of the contact sensor's net force on the ground (3),
             its torque (3), its force-weighted centroid (3) and the whole-body COM (3).
         grf_at: shape ``(2, 6)`` per foot: where the ground reaction force on the foot (3, N) and its moment
@@ -56,13 +73,13 @@ def observe(flat: FloatArray, obs: FloatArray, gather: IntArray, const_at: IntAr
         s = min(max(flat[rot[4, j]], -1.0), 1.0)
         obs[rot_at[1, j]] = math.asin(s)
         obs[rot_at[2, j]] = math.atan2(-flat[rot[1, j]], flat[rot[3, j]])
-    for j in range(mtu.shape[1]):
-        x = max(flat[mtu[0, j]] - fib_prm[0, j], fib_prm[2, j])
-        lf = math.hypot(x, fib_prm[1, j])
-        cos_a = x / lf
-        obs[fib_at[0, j]] = -flat[mtu[2, j]] / cos_a
-        obs[fib_at[1, j]] = lf
-        obs[fib_at[2, j]] = flat[mtu[1, j]] * cos_a
+    if fib_src.shape[1] > 0:
+        for j in range(fib_src.shape[1]):
+            obs[fib_at[0, j]] = fib_src[0, j]
+            obs[fib_at[1, j]] = fib_src[1, j]
+            obs[fib_at[2, j]] = fib_src[2, j]
+    else:
+        _rigid_fibres(flat, obs, mtu, fib_at, fib_prm)
     for k in range(2):
         g = grf[k]
         f0, f1, f2 = flat[g[0]], flat[g[1]], flat[g[2]]

@@ -68,6 +68,13 @@ FloatArray = NDArray[np.float64]
 MUSCLE_PARAMETERS = ("max_isometric_force", "optimal_fiber_length", "tendon_slack_length",
                      "pennation_angle_at_optimal", "max_contraction_velocity")
 MUSCLE_PARAMETERS_PREFIX = "opensim_muscle_"
+#: Thelen2003Muscle's curve and activation parameters stored per muscle as ``<numeric name="opensim_thelen_NAME">``
+#: (s, s, then dimensionless strains, shape factors and ratios, rad), for the elastic-tendon physics
+#: (:mod:`musclewalk.model.thelen`).
+THELEN_PARAMETERS = ("activation_time_constant", "deactivation_time_constant", "FmaxTendonStrain",
+                     "FmaxMuscleStrain", "KshapeActive", "KshapePassive", "Af", "Flen", "fv_linear_extrap_threshold",
+                     "minimum_activation", "maximum_pennation_angle")
+THELEN_PARAMETERS_PREFIX = "opensim_thelen_"
 
 
 def integrator_enum(name: str) -> mujoco.mjtIntegrator:
@@ -650,6 +657,8 @@ class _Builder:
         for mus in self.m.muscles:
             s.add_numeric(name=f"{MUSCLE_PARAMETERS_PREFIX}{mus.name}", size=len(MUSCLE_PARAMETERS),
                           data=_sigv([getattr(mus, f) for f in MUSCLE_PARAMETERS]))
+            s.add_numeric(name=f"{THELEN_PARAMETERS_PREFIX}{mus.name}", size=len(THELEN_PARAMETERS),
+                          data=_sigv([getattr(mus, f) for f in THELEN_PARAMETERS]))
 
     def scoring_range(self, name: str) -> tuple[float, float]:
         """Where conditional-point representations are scored (rad): the configured range of motion, else

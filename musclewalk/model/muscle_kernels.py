@@ -178,12 +178,29 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
             N m/rad or N/m) and the spring reference (rad, m), written; external generalised forces to apply
             besides (N m, N); the model's own joint damping, stiffness and spring reference.
     """
-    nv, stride = plan[P_NV], plan[P_PRM]
+    stride = plan[P_PRM]
+    n = plan[P_N]
+    begin_bounds(d, plan, state, compensate)
+    for k in range(n):
+        i = plan[P_SIZE + k]
+        gain, bias, c, k_active, k_passive = muscle_forces(d[plan[P_LENGTH] + i], d[plan[P_VELOCITY] + i],
+                                                           params[i])
+        if compensate != COMPENSATE_NONE:
+            mm[plan[P_GAIN] + stride * i] = gain
+            mm[plan[P_BIAS] + stride * i] = bias
+        a = max(d[plan[P_ACT] + plan[P_SIZE + n + k]], d[plan[P_CTRL] + i])
+        accumulate_bounds(d, di, plan, state, i, c * a, k_passive + a * k_active)
+    finish_bounds(d, mm, plan, state, compensate)
+
+
+@njit(cache=True, nogil=True)
+def begin_bounds(d: FloatArray, plan: IntArray, state: FloatArray, compensate: int) -> None:  # pragma: no cover
+    """Step 2 of :func:`prepare` (the compensation with the bounds ``mj_step1`` used), then zero the bounds."""
+    nv = plan[P_NV]
     D, K, ref = state[S_DAMPING], state[S_STIFFNESS], state[S_REFERENCE]
     external = state[S_EXTERNAL]
     qvel, qfrc, qpos = plan[P_QVEL], plan[P_QFRC], plan[P_QPOS]
-    n = plan[P_N]
-    dof = P_SIZE + 2 * n  # per dof: joint id, then qpos address
+    dof = P_SIZE + 2 * plan[P_N]  # per dof: joint id, then qpos address
     if compensate == COMPENSATE_CURRENT:
         for j in range(nv):
             f = external[j] + D[j] * d[qvel + j]
@@ -193,23 +210,33 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
             d[qfrc + j] = f
     D[:] = 0.0
     K[:] = 0.0
-    for k in range(n):
-        i = plan[P_SIZE + k]
-        gain, bias, c, k_active, k_passive = muscle_forces(d[plan[P_LENGTH] + i], d[plan[P_VELOCITY] + i],
-                                                           params[i])
-        if compensate != COMPENSATE_NONE:
-            mm[plan[P_GAIN] + stride * i] = gain
-            mm[plan[P_BIAS] + stride * i] = bias
-        a = max(d[plan[P_ACT] + plan[P_SIZE + n + k]], d[plan[P_CTRL] + i])
-        c *= a
-        kk = k_passive + a * k_active
-        a0 = plan[P_MOMENT] + di[plan[P_ROWADR] + i]
-        c0 = plan[P_COLIND] + di[plan[P_ROWADR] + i]
-        for p in range(di[plan[P_ROWNNZ] + i]):
-            mk2 = d[a0 + p] * d[a0 + p]
-            col = di[c0 + p]
-            D[col] += c * mk2
-            K[col] += kk * mk2
+
+
+@njit(cache=True, nogil=True)
+def accumulate_bounds(d: FloatArray, di: NDArray[np.int32], plan: IntArray, state: FloatArray, i: int, c: float,
+                      kk: float) -> None:  # pragma: no cover (compiled)
+    """Add actuator ``i``'s damping ``c`` (N s/m) and stiffness ``kk`` (N/m) along its path to the joint-space
+    diagonals: ``D_j += c m_ij^2``, ``K_j += kk m_ij^2`` (``m``: its sparse moment arms)."""
+    D, K = state[S_DAMPING], state[S_STIFFNESS]
+    a0 = plan[P_MOMENT] + di[plan[P_ROWADR] + i]
+    c0 = plan[P_COLIND] + di[plan[P_ROWADR] + i]
+    for p in range(di[plan[P_ROWNNZ] + i]):
+        mk2 = d[a0 + p] * d[a0 + p]
+        col = di[c0 + p]
+        D[col] += c * mk2
+        K[col] += kk * mk2
+
+
+@njit(cache=True, nogil=True)
+def finish_bounds(d: FloatArray, mm: FloatArray, plan: IntArray, state: FloatArray,
+                  compensate: int) -> None:  # pragma: no cover (compiled)
+    """Step 3 of :func:`prepare` once the bounds are summed: write them to the model (damping, stiffness, spring
+    reference) and, after a reset (``COMPENSATE_NEW``), compensate with the new damping."""
+    nv = plan[P_NV]
+    D, K, ref = state[S_DAMPING], state[S_STIFFNESS], state[S_REFERENCE]
+    external = state[S_EXTERNAL]
+    qvel, qfrc, qpos = plan[P_QVEL], plan[P_QFRC], plan[P_QPOS]
+    dof = P_SIZE + 2 * plan[P_N]
     for j in range(nv):
         mm[plan[P_DAMPING] + j] = state[S_BASE_DAMPING, j] + D[j]
         jnt, qa = plan[dof + j], plan[dof + nv + j]

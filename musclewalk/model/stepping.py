@@ -40,9 +40,11 @@ from musclewalk.model.buffers import FlatView
 
 FloatArray = NDArray[np.float64]
 
-#: The physics choices of the environments: musclewalk's stepping, or the MJCF as it is (MuJoCo's muscles and
-#: the model's own integrator, ``implicitfast`` for the committed models).
-PHYSICS = ("musclewalk", "mujoco")
+#: The physics choices of the environments: musclewalk's stepping with MuJoCo's rigid-tendon muscle curves
+#: (:class:`HillStepper`, v1), with OpenSim's Thelen2003 muscles, elastic tendons and exact activation
+#: (:class:`ThelenStepper`, v2), or the MJCF as it is (MuJoCo's muscles and the model's own integrator,
+#: ``implicitfast`` for the committed models; v0).
+PHYSICS = ("musclewalk", "mujoco", "thelen")
 
 
 class HillStepper:
@@ -97,9 +99,10 @@ class HillStepper:
         dnames = ("actuator_length", "actuator_velocity", "act", "ctrl", "qvel", "actuator_moment", "qfrc_applied",
                   "qpos")
         inames = ("moment_rownnz", "moment_rowadr", "moment_colind")
-        mnames = ("actuator_gainprm", "actuator_biasprm", "dof_damping", "jnt_stiffness", "qpos_spring")
+        mnames = ("actuator_gainprm", "actuator_biasprm", "dof_damping", "jnt_stiffness", "qpos_spring",
+                  "actuator_actrange")
         fv, iv, mv = FlatView(d, dnames), FlatView(d, inames, np.int32), FlatView(m, mnames)
-        head = [fv.offset[n] for n in dnames] + [iv.offset[n] for n in inames] + [mv.offset[n] for n in mnames]
+        head = [fv.offset[n] for n in dnames] + [iv.offset[n] for n in inames] + [mv.offset[n] for n in mnames[:5]]
         head += [m.nv, m.actuator_gainprm.shape[1], len(muscles)]
         if len(head) != K.P_SIZE or m.actuator_biasprm.shape[1] != m.actuator_gainprm.shape[1]:
             raise RuntimeError("the kernel's plan layout does not match this MuJoCo's arrays")
@@ -107,6 +110,10 @@ class HillStepper:
         self._views = (fv, iv, mv)  # keep them alive
         self._args = (fv.flat, iv.flat, mv.flat, self._plan, self.params, self.state)
         self._prepared = False
+
+    def _run(self, compensate: int) -> None:
+        """The per-step kernel (:func:`musclewalk.model.muscle_kernels.prepare`) in mode ``compensate``."""
+        K.prepare(*self._args, compensate)
 
     @property
     def external(self) -> FloatArray:
@@ -128,7 +135,7 @@ class HillStepper:
     def prepare(self) -> None:
         """After ``mj_step1``: this step's muscle forces and the compensation of its joint damping and springs;
         the next step's damping and stiffness bounds (:func:`musclewalk.model.muscle_kernels.prepare`)."""
-        K.prepare(*self._args, K.COMPENSATE_CURRENT)
+        self._run(K.COMPENSATE_CURRENT)
         self._prepared = True
 
     def forward(self) -> None:
@@ -137,7 +144,7 @@ class HillStepper:
         m, d = self.model, self.data
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
-        K.prepare(*self._args, K.COMPENSATE_NEW)
+        self._run(K.COMPENSATE_NEW)
         mujoco.mj_forward(m, d)
         self._prepared = True
 
@@ -149,14 +156,73 @@ class HillStepper:
         then only refreshes the damping bound).
         """
         m, d = self.model, self.data
-        if self._prepared:
-            K.prepare(*self._args, K.COMPENSATE_NONE)  # same state, but ctrl may have changed: redo the bounds
-        else:
-            K.prepare(*self._args, K.COMPENSATE_CURRENT)
+        run = self._run
+        run(K.COMPENSATE_NONE if self._prepared else K.COMPENSATE_CURRENT)  # prepared: ctrl may have changed
         mujoco.mj_step2(m, d)
         for _ in range(n - 1):
             mujoco.mj_step1(m, d)
-            K.prepare(*self._args, K.COMPENSATE_CURRENT)
+            run(K.COMPENSATE_CURRENT)
             mujoco.mj_step2(m, d)
         mujoco.mj_step1(m, d)
         self._prepared = False
+
+
+class ThelenStepper(HillStepper):
+    """:class:`HillStepper`'s scheme with OpenSim's Thelen2003 muscles (physics ``"thelen"``, the -v2 envs):
+    elastic tendons with the fibre length as a state, and activation integrated exactly over each step
+    (:mod:`musclewalk.model.thelen`).
+
+    Each step the fibre length solves the tendon-fibre equilibrium (backward Euler in the fibre velocity) at
+    the current musculotendon length and activation; the tendon force is applied explicitly; the
+    musculotendon's stiffness over the step (tendon in series with the fibre's elasticity and damping) enters
+    the implicit joint update as in :class:`HillStepper`. The activation of the next step is computed from
+    ``ctrl`` and pinned through the actuator's ``actrange``, so ``data.act`` always holds it (in
+    ``[minimum_activation, 1]``). After a reset (:meth:`forward`) the fibres start in static equilibrium with
+    ``data.act``.
+
+    Args:
+        model: as for :class:`HillStepper`, built by musclewalk (its ``opensim_thelen_*`` numerics hold the
+            Thelen parameters).
+        data: the mjData to step.
+
+    Raises:
+        KeyError: the model has no Thelen parameters (built before musclewalk stored them).
+    """
+
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+        from musclewalk.model import thelen as T
+
+        tprm = T.thelen_parameters(model)
+        super().__init__(model, data)
+        self._T = T
+        #: shape ``(nu, thelen.TP_SIZE)``: the Thelen parameters per actuator (``thelen.TP_*``)
+        self.thelen = tprm
+        #: shape ``(thelen.FB_SIZE, nu)``: the fibre state (``thelen.FB_*``: fibre tension N, fibre length m,
+        #: fibre velocity m/s, previous fibre length m, tendon force N, pennation cosine, next activation)
+        self.fiber = np.zeros((T.FB_SIZE, model.nu))
+        model.actuator_actlimited[self.muscles] = 1
+        mv = self._views[2]
+        tplan = np.array([mv.offset["actuator_actrange"]], dtype=np.intp)
+        self._targs = (tprm, self.fiber, tplan, float(model.opt.timestep))
+
+    def _run(self, compensate: int) -> None:
+        self._T.prepare(*self._args, compensate, *self._targs)
+
+    def forward(self) -> None:
+        self.fiber[self._T.FB_LENGTH] = 0.0  # a reset: start the equilibrium solve afresh
+        super().forward()
+
+
+def make_stepper(physics: str, model: mujoco.MjModel, data: mujoco.MjData) -> HillStepper | None:
+    """The stepper of a physics choice (:data:`PHYSICS`): :class:`HillStepper` for ``"musclewalk"``,
+    :class:`ThelenStepper` for ``"thelen"`` (each converts ``model`` in place), None for ``"mujoco"`` (plain
+    ``mj_step`` of the model as built).
+
+    Raises:
+        ValueError: an unknown physics name.
+    """
+    if physics not in PHYSICS:
+        raise ValueError(f"physics must be one of {PHYSICS}, got {physics!r}")
+    if physics == "mujoco":
+        return None
+    return ThelenStepper(model, data) if physics == "thelen" else HillStepper(model, data)

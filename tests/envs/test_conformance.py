@@ -12,9 +12,8 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from musclewalk.envs import BLOCK_NAMES, ENV_IDS
 
 
-def test_both_ids_are_registered():
-    assert set(ENV_IDS) == {"musclewalk/Walk3D-v1", "musclewalk/Walk2D-v1", "musclewalk/Walk3D-v0",
-                            "musclewalk/Walk2D-v0"}
+def test_every_version_is_registered():
+    assert set(ENV_IDS) == {f"musclewalk/Walk{d}-v{v}" for d in ("3D", "2D") for v in (0, 1, 2)}
     for i in ENV_IDS:
         assert gym.spec(i).max_episode_steps == 1000
 
@@ -163,7 +162,7 @@ def test_unknown_config_field_is_named():
         gym.make("musclewalk/Walk3D-v1", target_speed=1.0)
     with pytest.raises(ValueError, match="init must be"):
         gym.make("musclewalk/Walk3D-v1", init="random")
-    with pytest.raises(ValueError, match="physics must be 'musclewalk' or 'mujoco', got 'semi'"):
+    with pytest.raises(ValueError, match="physics must be 'musclewalk' or 'mujoco' or 'thelen', got 'semi'"):
         gym.make("musclewalk/Walk3D-v1", physics="semi")
 
 
