@@ -1,0 +1,68 @@
+"""Muscle-force fidelity of v2's physics (Thelen2003, elastic tendons, exact activation) against OpenSim 4.6.
+
+Prints, from the OpenSim tables in ``tests/data/`` (``tests/data/make_opensim_reference.py`` computes them):
+
+- isometric joint moments of the right-leg muscles at activation 1 and at the minimum (0.01) per swept
+  coordinate over its walking range (hip flexion -30..60, knee -90..0, ankle -30..20, hip adduction -20..15 deg):
+  the worst relative error where OpenSim's |M| >= 20 N m (target <= 5 % at activation 1), the worst absolute
+  error (passive target: 10 % or 3 N m), and the worst tendon-force error per muscle as a fraction of its max
+  isometric force (target <= 3 %);
+- the same muscle model at OpenSim's own musculotendon lengths (the muscle model alone, geometry aside);
+- the excitation step response (coordinates locked): activation RMSE (target <= 0.01), time to 50 % on and off
+  against OpenSim's (target within 0.5 ms), tendon-force RMSE.
+
+    python benchmarks/check_muscles.py
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from musclewalk.model import thelen as T
+from musclewalk.model.assets import load_model
+from musclewalk.model.fidelity import WALKING_RANGE_DEG, isometric_points, read_isometric, step_response, summarise
+
+DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
+
+
+def muscle_model_alone() -> float:
+    """Worst |F_T - F_T,osim| / F0 of the static equilibrium at OpenSim's musculotendon lengths."""
+    m = load_model()
+    prm = T.thelen_parameters(m)
+    names = [m.actuator(i).name for i in range(m.nu)]
+    worst = 0.0
+    for (_, _, act), rows in read_isometric(DATA / "gait14dof22musc_isometric.csv").items():
+        for r in rows:
+            p = prm[names.index(r["muscle"])]
+            ft = T.solve_fiber(float(r["mtu_length_m"]), act, 0.0, 0.0, p, p[T.TP_LOPT])[1]
+            worst = max(worst, abs(ft - float(r["tendon_force_N"])) / p[T.TP_F0])
+    return worst
+
+
+def main() -> None:
+    points = isometric_points(load_model(), DATA / "gait14dof22musc_isometric.csv")
+    print("Isometric joint moments, walking range (Walk3D-v2's physics vs OpenSim 4.6)\n")
+    print("| coordinate | range (deg) | activation | poses | peak OpenSim |M| (N m) | worst rel. error (|M| >= 20) "
+          "| worst abs. error (N m) | worst tendon force error (% F0) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for s in summarise(points):
+        lo, hi = WALKING_RANGE_DEG[s.coordinate]
+        rel = "-" if np.isnan(s.worst_relative) else f"{100 * s.worst_relative:.1f} %"
+        print(f"| {s.coordinate} | {lo:.0f}..{hi:.0f} | {s.activation:g} | {s.n} | {s.peak_opensim:.1f} | {rel} | "
+              f"{s.worst_absolute:.1f} | {100 * s.worst_force:.2f} |")
+    print(f"\nMuscle model alone (static equilibrium at OpenSim's musculotendon lengths, all poses): worst tendon "
+          f"force error {100 * muscle_model_alone():.3f} % of F0")
+    print("\nExcitation step response (0 -> 1 at 0 s, -> 0 at 0.2 s; 0.005 s steps; coordinates locked)\n")
+    print("| muscle | activation RMSE | t50 on (ms) ours / OpenSim | t50 off (ms) ours / OpenSim | tendon force RMSE "
+          "(% F0) |")
+    print("|---|---|---|---|---|")
+    for r in step_response(load_model(), DATA / "gait14dof22musc_activation_step.csv"):
+        force = 100 * r.force_rmse / r.max_isometric_force
+        print(f"| {r.muscle} | {r.activation_rmse:.5f} | {1e3 * r.t50_on:.2f} / {1e3 * r.t50_on_opensim:.2f} | "
+              f"{1e3 * r.t50_off:.2f} / {1e3 * r.t50_off_opensim:.2f} | {force:.2f} |")
+
+
+if __name__ == "__main__":
+    main()

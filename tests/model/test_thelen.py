@@ -1,0 +1,265 @@
+"""v2's muscles (musclewalk.model.thelen, ThelenStepper): Thelen2003 curves by hand, exact activation against an
+ODE solver and OpenSim, the elastic-tendon equilibrium, and isometric forces and moments against OpenSim 4.6
+(tests/data/gait14dof22musc_isometric.csv, gait14dof22musc_activation_step.csv)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from musclewalk.model import thelen as T
+from musclewalk.model.assets import load_model
+from musclewalk.model.fidelity import isometric_points, step_response, summarise
+from musclewalk.model.muscle import thelen_active_fl, thelen_fv, thelen_passive_fl
+from musclewalk.model.simulate import random_excitation, simulate, standing_state
+from musclewalk.model.stepping import ThelenStepper
+
+from .conftest import DATA
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    m = load_model()
+    d = mujoco.MjData(m)
+    return m, d, ThelenStepper(m, d)
+
+
+# ------------------------------------------------------------------------------------------------ curves
+
+
+@pytest.mark.parametrize("e0", [0.033, 0.049, 0.1])
+def test_tendon_curve_by_hand(e0):
+    e_toe = 99 * e0 * math.exp(3) / (166 * math.exp(3) - 67)
+    assert e_toe == pytest.approx(0.609 * e0, rel=1e-3)  # the paper's rounded toe strain
+    assert T.tendon_force(e0, e0)[0] == pytest.approx(1.0, abs=1e-12)  # F0 at FmaxTendonStrain
+    assert T.tendon_force(e_toe, e0)[0] == pytest.approx(0.33, abs=1e-12)
+    assert T.tendon_force(0.0, e0) == (0.0, 0.0) and T.tendon_force(-0.01, e0) == (0.0, 0.0)
+    # C1 at the toe: the exponential's slope there equals the linear part's 0.67 / (e0 - e_toe)
+    below = T.tendon_force(e_toe * (1 - 1e-9), e0)[1]
+    assert below == pytest.approx(0.67 / (e0 - e_toe), rel=1e-6)
+    assert T.tendon_force(0.5 * e_toe, e0)[0] == pytest.approx(0.33 / (math.exp(3) - 1) * (math.exp(1.5) - 1))
+
+
+def test_fibre_curves_equal_the_builders_thelen_curves():
+    """Two implementations: the compiled ones here and the vectorised ones the rigid-tendon fit uses."""
+    for lN in np.linspace(0.3, 1.9, 33):
+        assert T.active_force_length(lN, 0.45)[0] == pytest.approx(float(thelen_active_fl(lN, 0.45)), rel=1e-12)
+        assert T.passive_force_length(lN, 0.6, 5.0)[0] == pytest.approx(float(thelen_passive_fl(lN, 0.6, 5.0)),
+                                                                         rel=1e-12, abs=1e-15)
+    for w in np.linspace(-0.99, 0.18, 27):  # below the eccentric extrapolation threshold (w < 0.1886)
+        assert T.force_velocity(w, 0.25, 1.4, 0.95)[0] == pytest.approx(float(thelen_fv(w, 0.25, 1.4)), rel=1e-12)
+
+
+def test_force_velocity_by_hand_and_its_extrapolation():
+    fv = lambda w: T.force_velocity(w, 0.25, 1.4, 0.95)  # noqa: E731
+    assert fv(0.0)[0] == 1.0 and fv(-1.0)[0] == 0.0
+    assert fv(-0.5)[0] == pytest.approx(0.5 / 3.0)  # (1 + w) / (1 - w / Af)
+    assert fv(0.1)[0] == pytest.approx(1.8 / 1.4)   # c = 1: (c Flen + Flen - 1) / (Flen - 1 + c)
+    assert fv(-1.0)[1] == pytest.approx(0.2)        # Af / (1 + Af), and linear below
+    assert fv(-2.0)[0] == pytest.approx(-0.2)
+    # the threshold 0.95 Flen = 1.33 is reached at c = (Flen - 1)(1.33 - 1) / (Flen - 1.33), then linear
+    w_th = 0.4 * 0.33 / 0.07 / 10.0
+    assert fv(w_th)[0] == pytest.approx(1.33, rel=1e-12)
+    s = fv(w_th + 1e-9)[1]
+    assert fv(w_th + 1.0)[0] == pytest.approx(1.33 + s, rel=1e-9)
+    for w in (-1.5, -0.7, -0.2, 0.05, 0.15, 0.5, 2.0):  # derivatives against central differences
+        h = 1e-7
+        assert fv(w)[1] == pytest.approx((fv(w + h)[0] - fv(w - h)[0]) / (2 * h), rel=1e-5)
+
+
+# ------------------------------------------------------------------------------------------------ activation
+
+
+@pytest.mark.parametrize("a0,u", [(0.01, 1.0), (0.2, 0.7), (0.9, 0.95), (1.0, 0.0), (0.5, 0.1), (0.3, 0.3),
+                                  (0.05, 0.0)])
+def test_activation_step_is_the_exact_solution(a0, u):
+    ta, td, amin, h = 0.01, 0.04, 0.01, 0.005
+
+    def rhs(_t, a):
+        tau = ta * (0.5 + 1.5 * a[0]) if u > a[0] else td / (0.5 + 1.5 * a[0])
+        return [(u - a[0]) / tau]
+
+    ref = solve_ivp(rhs, (0, h), [a0], rtol=1e-12, atol=1e-14).y[0, -1]
+    assert T.activation_step(a0, u, h, ta, td, amin) == pytest.approx(max(ref, amin), abs=1e-10)
+    # one step of 2h equals two of h (exact, not Euler)
+    two = T.activation_step(T.activation_step(a0, u, h, ta, td, amin), u, h, ta, td, amin)
+    assert T.activation_step(a0, u, 2 * h, ta, td, amin) == pytest.approx(two, abs=1e-10)
+
+
+def test_activation_stays_in_its_range():
+    assert T.activation_step(0.0, 0.0, 0.005, 0.01, 0.04, 0.01) == 0.01  # clamped at the minimum
+    assert T.activation_step(0.02, 0.0, 10.0, 0.01, 0.04, 0.01) == 0.01
+    assert T.activation_step(0.5, 2.0, 10.0, 0.01, 0.04, 0.01) == pytest.approx(1.0)  # u clipped to 1
+
+
+def test_step_response_matches_opensim(stepped):
+    m, _, _ = stepped
+    rows = step_response(load_model(), DATA / "gait14dof22musc_activation_step.csv")
+    assert len(rows) == 11
+    for r in rows:
+        assert r.activation_rmse <= 0.01
+        assert abs(r.t50_on - r.t50_on_opensim) <= 0.5e-3
+        assert abs(r.t50_off - r.t50_off_opensim) <= 0.5e-3
+        assert r.force_rmse <= 0.02 * r.max_isometric_force
+
+
+# ------------------------------------------------------------------------------------------------ fibre
+
+
+def _independent_residual(l, lmt, a, lprev, h, p):
+    """F_T - F_M cos(alpha) written again from the muscle module's curves (numpy)."""
+    x = math.sqrt(l * l - p[T.TP_HEIGHT] ** 2)
+    cos = x / l
+    e0 = p[T.TP_E0T]
+    e_toe = 99 * e0 * math.exp(3) / (166 * math.exp(3) - 67)
+    e = (lmt - x) / p[T.TP_LTS] - 1
+    fse = (0.67 / (e0 - e_toe) * (e - e_toe) + 0.33 if e > e_toe else
+           0.33 / (math.exp(3) - 1) * (math.exp(3 * e / e_toe) - 1) if e > 0 else 0.0)
+    lN = l / p[T.TP_LOPT]
+    w = 0.0 if h == 0 else (l - lprev) / h / ((0.25 + 0.75 * a) * p[T.TP_VMAX])
+    fv = 1.0 if h == 0 else float(thelen_fv(w, p[T.TP_AF], p[T.TP_FLEN]))
+    fm = a * float(thelen_active_fl(lN, p[T.TP_KACT])) * fv + float(thelen_passive_fl(lN, p[T.TP_E0M], p[T.TP_KPE]))
+    return p[T.TP_F0] * (fse - fm * cos)
+
+
+def test_fibre_solve_satisfies_the_equilibrium(stepped):
+    m, _, st = stepped
+    rng = np.random.default_rng(0)
+    for i in range(11):
+        p = st.thelen[i]
+        for _ in range(20):
+            lmt = p[T.TP_LTS] + p[T.TP_LOPT] * rng.uniform(0.7, 1.4)
+            a = rng.uniform(0.01, 1.0)
+            l_static = T.solve_fiber(lmt, a, 0.0, 0.0, p, p[T.TP_LOPT])[0]
+            assert _independent_residual(l_static, lmt, a, 0.0, 0.0, p) == pytest.approx(0.0, abs=1e-6 * p[T.TP_F0])
+            lprev = l_static * rng.uniform(0.97, 1.03)
+            l, ft = T.solve_fiber(lmt, a, lprev, 0.005, p, lprev)[:2]
+            w = (l - lprev) / 0.005 / ((0.25 + 0.75 * a) * p[T.TP_VMAX])
+            if -1 < w < 0.18:  # where thelen_fv is Thelen's own curve (no extrapolation)
+                assert _independent_residual(l, lmt, a, lprev, 0.005, p) == pytest.approx(0.0, abs=1e-6 * p[T.TP_F0])
+
+
+def test_backward_euler_settles_on_the_static_equilibrium(stepped):
+    _, _, st = stepped
+    p = st.thelen[9]  # soleus: the longest, most compliant tendon
+    lmt = p[T.TP_LTS] * 1.02 + p[T.TP_LOPT]
+    l_static, f_static = T.solve_fiber(lmt, 1.0, 0.0, 0.0, p, p[T.TP_LOPT])[:2]
+    l = 1.3 * p[T.TP_LOPT]
+    for _ in range(400):
+        l, f = T.solve_fiber(lmt, 1.0, l, 0.005, p, l)[:2]
+    assert l == pytest.approx(l_static, rel=1e-6) and f == pytest.approx(f_static, rel=1e-6)
+
+
+def test_slack_path_gives_no_force(stepped):
+    _, _, st = stepped
+    p = st.thelen[2]
+    l, ft = T.solve_fiber(0.5 * p[T.TP_LTS], 1.0, 0.0, 0.0, p, p[T.TP_LOPT])[:2]
+    assert ft == 0.0 and l == p[T.TP_LMIN]
+
+
+# ------------------------------------------------------------------------------------------------ against OpenSim
+
+
+@pytest.fixture(scope="module")
+def isometric():
+    return isometric_points(load_model(), DATA / "gait14dof22musc_isometric.csv")
+
+
+def test_muscle_model_alone_reproduces_opensims_equilibrium():
+    """At OpenSim's own musculotendon lengths the static equilibrium gives OpenSim's tendon force."""
+    import csv
+
+    m = load_model()
+    prm = T.thelen_parameters(m)
+    names = [m.actuator(i).name for i in range(m.nu)]
+    with open(DATA / "gait14dof22musc_isometric.csv") as f:
+        for r in csv.DictReader(f):
+            p = prm[names.index(r["muscle"])]
+            l, ft = T.solve_fiber(float(r["mtu_length_m"]), float(r["activation"]), 0.0, 0.0, p, p[T.TP_LOPT])[:2]
+            assert ft == pytest.approx(float(r["tendon_force_N"]), abs=2e-4 * p[T.TP_F0])
+            assert l == pytest.approx(float(r["fiber_length_m"]), abs=2e-5)
+
+
+def test_tendon_forces_within_3_percent_of_f0(isometric):
+    """Over the walking range of every swept coordinate, at activation 1 and at the minimum."""
+    summary = summarise(isometric)
+    assert len(summary) == 8
+    assert max(s.worst_force for s in summary) <= 0.03
+
+
+@pytest.mark.parametrize("coordinate", ["hip_flexion_r", "ankle_angle_r", "hip_adduction_r"])
+def test_isometric_moments_within_5_percent(isometric, coordinate):
+    rows = {s.activation: s for s in summarise(isometric) if s.coordinate == coordinate}
+    assert rows[1.0].worst_relative <= 0.05
+    assert rows[0.01].worst_absolute <= max(3.0, 0.1 * rows[0.01].peak_opensim)
+
+
+def test_the_ankle_is_no_longer_rigid_tendon(isometric):
+    """The issue's numbers: plantarflexion at -40 deg about -23 N m (rigid tendons gave about -222), passive
+    moment at +20 deg about -44 N m (rigid: -309)."""
+    at = {(round(math.degrees(p.value)), p.activation): p for p in isometric if p.coordinate == "ankle_angle_r"}
+    assert at[(-40, 1.0)].moment == pytest.approx(-23.0, abs=1.5)
+    assert at[(20, 0.01)].moment == pytest.approx(-44.1, abs=1.5)
+
+
+def test_knee_moments_within_the_geometry_error(isometric):
+    """The knee's moments (walking range) differ from OpenSim's by its moment arms (the fixed pivot and the
+    quadriceps' path points: up to ~6 mm in deep flexion), not by the forces: OpenSim's forces on our arms give
+    our moment to within the force error (<= 1.2 % of F0 there)."""
+    for p in isometric:
+        if p.coordinate == "knee_angle_r" and -math.pi / 2 - 1e-9 <= p.value <= 1e-9:  # the walking range
+            mixed = float(np.dot(p.opensim_force, p.arm))
+            assert p.moment == pytest.approx(mixed, abs=0.012 * float(np.dot(p.max_isometric_force, np.abs(p.arm))))
+
+
+# ------------------------------------------------------------------------------------------------ the stepper
+
+
+def test_stepper_bookkeeping(stepped):
+    m, d, st = stepped
+    standing_state(m, d)
+    d.act[:] = 0.2
+    st.forward()
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        u = rng.uniform(0, 1, m.nu)
+        d.ctrl[:] = u
+        a_before = d.act.copy()
+        st.step(2)
+        st.prepare()
+        mujoco.mj_fwdActuation(m, d)
+        # the activation followed the exact law over both steps
+        for i in range(m.nu):
+            p = st.thelen[i]
+            a = T.activation_step(T.activation_step(a_before[i], u[i], 0.005, p[T.TP_TAU_A], p[T.TP_TAU_D],
+                                                    p[T.TP_AMIN]), u[i], 0.005, p[T.TP_TAU_A], p[T.TP_TAU_D],
+                                  p[T.TP_AMIN])
+            assert d.act[i] == pytest.approx(a, abs=1e-12)
+        np.testing.assert_allclose(-d.actuator_force, st.fiber[T.FB_TENDON], rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(st.fiber[T.FB_FORCE] * st.fiber[T.FB_COS], st.fiber[T.FB_TENDON], rtol=1e-9)
+        np.testing.assert_allclose(st.fiber[T.FB_VELOCITY],
+                                   (st.fiber[T.FB_LENGTH] - st.fiber[T.FB_PREV]) / 0.005, rtol=1e-9, atol=1e-12)
+
+
+def test_random_excitation_is_stable_and_feet_stay_up():
+    m = load_model()
+    d = mujoco.MjData(m)
+    st = ThelenStepper(m, d)
+    for seed in range(3):
+        standing_state(m, d)
+        log = simulate(m, d, random_excitation(m.nu, seed), 4.0, stepper=st)
+        assert log.warnings == 0
+        assert log.max_penetration(0.6) <= 0.01
+        assert np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(st.fiber))
+
+
+def test_old_models_are_refused_by_name():
+    spec = mujoco.MjSpec.from_file(str(load_model.__globals__["model_path"]("gait14dof22musc")))
+    for n in list(spec.numerics):
+        if n.name.startswith("opensim_thelen_"):
+            spec.delete(n)
+    m = spec.compile()
+    with pytest.raises(KeyError, match="opensim_thelen_abd_r"):
+        ThelenStepper(m, mujoco.MjData(m))
