@@ -127,6 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     # Each group's commands live next to the code they drive; those modules import heavy packages (torch, SB3)
     # inside their handlers only, so that building the parser stays fast.
+    from musclewalk.control.commands import add_control_commands
     from musclewalk.datasets.commands import add_see_commands
     from musclewalk.evaluation.commands import add_act_evaluation_commands, add_compare_command
     from musclewalk.training.commands import add_act_training_commands
@@ -138,6 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_act_training_commands(act_sub)
     add_act_evaluation_commands(act_sub)
     add_compare_command(sub)
+    control = sub.add_parser("control", help="reflex controller: CMA-ES tuning, runs, gait evaluation")
+    add_control_commands(control.add_subparsers(dest="control_command", required=True))
     return p
 
 

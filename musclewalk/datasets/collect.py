@@ -51,11 +51,12 @@ _NOT_DATA = ("progress",)
 class CollectConfig:
     """``musclewalk see collect``: what to roll out and how to store it (single source of defaults and help)."""
 
-    env_id: str = field(default="musclewalk/Walk3D-v1", metadata={
-        "help": "registered env id (musclewalk/Walk3D-v1 or musclewalk/Walk2D-v1); sb3 policies use their run's"})
+    env_id: str = field(default="musclewalk/Walk3D-v2", metadata={
+        "help": "registered env id (musclewalk/Walk3D-v2 or musclewalk/Walk2D-v2); sb3 policies use their run's"})
     policy: str = field(default="random", metadata={
-        "help": "'random' (smoothed random excitations), 'reference' (PD tracking of the reference) or "
-                "'sb3:RUN_DIR' (a saved SB3 policy)"})
+        "help": "'random' (smoothed random excitations), 'reference' (PD tracking of the reference), "
+                "'sb3:RUN_DIR' (a saved SB3 policy) or 'reflex:PARAMS.json' (the reflex controller, in the "
+                "file's env)"})
     episodes: int = field(default=100, metadata={"help": "episodes to collect"})
     max_episode_steps: int = field(default=1000, metadata={"help": "episode length limit (control steps of 0.01 s)"})
     episodes_per_shard: int = field(default=10, metadata={"help": "episodes per shard file (the unit of resuming)"})
@@ -80,8 +81,9 @@ class CollectConfig:
                 raise ValueError(f"{f} must be >= 1, got {getattr(self, f)}")
         if self.init not in ("default", "reference"):
             raise ValueError(f"init must be 'default' or 'reference', got {self.init!r}")
-        if not (self.policy in ("random", "reference") or self.policy.startswith("sb3:")):
-            raise ValueError(f"policy must be 'random', 'reference' or 'sb3:RUN_DIR', got {self.policy!r}")
+        if not (self.policy in ("random", "reference") or self.policy.startswith(("sb3:", "reflex:"))):
+            raise ValueError(f"policy must be 'random', 'reference', 'sb3:RUN_DIR' or 'reflex:PARAMS.json', "
+                             f"got {self.policy!r}")
 
     def data_dict(self) -> dict[str, Any]:
         """The fields that determine the data (what a resume must agree on)."""
@@ -90,7 +92,7 @@ class CollectConfig:
 
 def make_policy(cfg: CollectConfig) -> Any:
     """The behaviour policy :class:`CollectConfig` names (see :mod:`musclewalk.datasets.policies`)."""
-    from musclewalk.datasets.policies import ReferencePD, SB3Policy, SmoothedRandomExcitation
+    from musclewalk.datasets.policies import ReferencePD, SB3Policy, SmoothedRandomExcitation, reflex_policy
 
     kw = {"init": cfg.init, "reset_noise_scale": cfg.reset_noise_scale}
     if cfg.policy == "random":
@@ -98,6 +100,8 @@ def make_policy(cfg: CollectConfig) -> Any:
     if cfg.policy == "reference":
         return ReferencePD(cfg.env_id, kw, cfg.reference_kp, cfg.reference_kd, cfg.reference_ridge,
                            cfg.reference_baseline)
+    if cfg.policy.startswith("reflex:"):  # its env (and start) come from the parameter file, reset noise from here
+        return reflex_policy(cfg.policy[len("reflex:"):], {"reset_noise_scale": cfg.reset_noise_scale})
     return SB3Policy(cfg.policy[len("sb3:"):], cfg.sb3_deterministic)
 
 

@@ -14,6 +14,10 @@ step, ``describe()`` is its JSON-ready provenance. Three kinds:
   motion (see its docstring for the law).
 - ``sb3:RUN_DIR`` (:class:`SB3Policy`): a saved stable-baselines3 policy, run in the environment of its run
   (:func:`musclewalk.training.run.load_run`).
+- ``reflex:PARAMS.json`` (:func:`reflex_policy`): the spinal-reflex controller of :mod:`musclewalk.control.reflex`
+  with a parameter file, in the env the file names.
+
+:class:`Policy` itself lives in :mod:`musclewalk.control.policy` (re-exported here).
 """
 
 from __future__ import annotations
@@ -21,36 +25,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from musclewalk.control.policy import Obs, Policy
+
+__all__ = ["Policy", "ReferencePD", "SB3Policy", "SmoothedRandomExcitation", "reflex_policy", "smoothing_coefficient"]
+
 FloatArray = NDArray[np.float64]
-Obs = NDArray[np.float32]
 
 #: A muscle "spans" a coordinate when its moment arm about it exceeds this (m; smaller values are round-off).
 MIN_MOMENT_ARM = 1e-6
-
-
-class Policy(Protocol):
-    """What :func:`musclewalk.datasets.collect.collect` needs of a behaviour policy."""
-
-    name: str
-
-    def make_env(self, max_episode_steps: int) -> gym.Env:
-        """The environment the policy acts in (a gymnasium env with the 296-dim observation)."""
-
-    def reset(self, env: gym.Env, rng: np.random.Generator) -> None:
-        """Start an episode in ``env`` (already reset); ``rng`` is the episode's own generator."""
-
-    def act(self, obs: Obs) -> NDArray[np.float32]:
-        """Action for observation ``obs`` (shape ``(296,)``), in ``env.action_space``."""
-
-    def describe(self) -> dict[str, Any]:
-        """JSON-ready description for the dataset's provenance."""
 
 
 def _walk_env(env_id: str, env_kwargs: dict[str, Any], max_episode_steps: int) -> gym.Env:
@@ -251,3 +240,13 @@ class SB3Policy:
         return {"kind": self.name, "run_dir": str(Path(self.run_dir).resolve()), "model": str(self.run.model_path),
                 "deterministic": self.deterministic, "vecnormalize": self.run.vecnormalize is not None,
                 "action_transform": self.run.config.get("action_transform", "clip")}
+
+
+def reflex_policy(params_path: str, env_kwargs: dict[str, Any] | None = None) -> Any:
+    """The reflex controller (:class:`musclewalk.control.reflex.ReflexController`) of a parameter file, acting
+    in the env the file names (``init='reference'`` and the file's ``env_kwargs``, updated with ``env_kwargs``)."""
+    from musclewalk.control.params import ReflexParams
+    from musclewalk.control.reflex import ReflexController
+
+    p = ReflexParams.load(params_path)
+    return ReflexController(p, p.env_id, {"init": "reference", **p.env_kwargs, **(env_kwargs or {})})

@@ -1,0 +1,598 @@
+"""Tune the reflex controller with CMA-ES (``musclewalk control optimize``).
+
+Cost of one candidate (multipliers ``x``), in the spirit of Song & Geyer's: each episode starts from the
+reference gait at one phase of :attr:`OptimizeConfig.phases` (``init='reference'``, every muscle at
+``init_activation``), runs at most ``episode_s`` seconds and ends early on a fall (the env's termination);
+its cost (:func:`episode_cost`) is
+
+    fall_weight (1 - t / T)                         surviving the whole episode dominates
+    + speed_weight |v - v_target|                   v: mean forward pelvis speed over the episode (m/s)
+    + effort_weight mean_t sum_m a_m(t)^2            activation squared, summed over the 22 muscles
+    + symmetry_weight SI                            step-time symmetry index (1 with fewer than 2 steps a side)
+    + lean_weight mean_t [|lean(t)| - lean_free]+   trunk lean beyond lean_free (rad)
+    + gait_weight RMSE_cycles                       hip / knee / ankle gait cycles (between heel strikes of
+                                                    each foot) against the reference's mean cycle (deg;
+                                                    60 deg with fewer than 2 strikes)
+    + stance_weight |stance_fraction - 0.6|         mean over feet (0.6 with fewer than 2 strikes)
+
+and the candidate's cost is the mean over its starts. CMA-ES (``cma``, bounds from the parameter table) asks a
+population, the population is evaluated in parallel (a process pool of ``workers``, or Ray with
+``ray_address``), and after every generation the run folder gets, each written atomically (temporary file,
+then ``os.replace``):
+
+    RUN/config.json      the resolved OptimizeConfig (the run's single source of truth; a re-run must agree)
+    RUN/state.pkl        CMA-ES object, numpy's global RNG state (CMA-ES samples from it), best so far, log
+    RUN/log.csv          one row per generation (wall minutes, episodes, best cost / survival / speed, sigma)
+    RUN/best.json        best parameters so far (a ReflexParams file, with provenance)
+    RUN/curve.png        learning curve: wall minutes vs best survival and speed (at the end, and every 10)
+
+Re-running the same command on the folder resumes from state.pkl (after a kill -9 too: at most the
+generation in flight is lost); ``generations``, ``max_minutes``, ``workers``, ``ray_address`` and
+``progress`` may differ on a resume, nothing else.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+import os
+import pickle
+import shlex
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from musclewalk.configs import atomic_write_bytes, atomic_write_json, atomic_write_text, read_json_object
+from musclewalk.control import params as P
+from musclewalk.control.params import ReflexParams
+
+FloatArray = NDArray[np.float64]
+
+CONFIG_FILE, STATE_FILE, LOG_FILE = "config.json", "state.pkl", "log.csv"
+BEST_FILE, CURVE_FILE = "best.json", "curve.png"
+#: Fields a resumed run may change (they do not change what is computed).
+RESUMABLE = ("generations", "max_minutes", "workers", "ray_address", "progress")
+LOG_COLUMNS = ("generation", "episodes", "wall_min", "best_cost", "best_duration_s", "best_speed", "gen_best_cost",
+               "gen_best_duration_s", "gen_best_speed", "gen_median_cost", "sigma")
+
+
+def env_id_for(env: str) -> str:
+    """``Walk2D`` / ``Walk3D`` (v1) or a full id (``musclewalk/Walk3D-v2``) to a registered id."""
+    if "/" in env:
+        return env
+    if env in ("Walk2D", "Walk3D"):
+        return f"musclewalk/{env}-v1"
+    if env.startswith(("Walk2D-", "Walk3D-")):
+        return f"musclewalk/{env}"
+    raise ValueError(f"--env must be Walk2D, Walk3D or an env id (musclewalk/Walk3D-v1), got {env!r}")
+
+
+@dataclass(frozen=True)
+class OptimizeConfig:
+    """``musclewalk control optimize``: one CMA-ES run (single source of defaults and CLI help)."""
+
+    env: str = field(default="Walk2D", metadata={
+        "help": "Walk2D or Walk3D (the v1 envs) or a full env id such as musclewalk/Walk3D-v2"})
+    speed: float = field(default=1.25, metadata={"help": "target mean forward speed (m/s)"})
+    seed: int = field(default=0, metadata={"help": "CMA-ES seed (numpy's global RNG; episodes are deterministic)"})
+    init_params: str | None = field(default=None, metadata={
+        "help": "parameter file to start from (a 2-D file starts 3-D with nominal frontal parameters); none: nominal"})
+    sigma0: float = field(default=0.1, metadata={"help": "initial CMA-ES step size (multiplier units)"})
+    frontal_sigma: float | None = field(default=None, metadata={
+        "help": "initial step size of the 8 frontal parameters (3-D; none: sigma0)"})
+    popsize: int = field(default=16, metadata={"help": "CMA-ES population per generation"})
+    generations: int = field(default=100, metadata={"help": "stop after this many generations"})
+    max_minutes: float | None = field(default=None, metadata={"help": "stop after this much wall time (min)"})
+    episode_s: float = field(default=10.0, metadata={"help": "episode length T (s)"})
+    phases: tuple[float, ...] = field(default=(0.0,), metadata={
+        "help": "reference phases the episodes of each candidate start at (several: robustness)"})
+    init_activation: float = field(default=0.1, metadata={
+        "help": "every muscle's activation at reset (the stance leg's force feedback needs > 0 to start)"})
+    fall_weight: float = field(default=100.0, metadata={"help": "cost of falling at once (times 1 - t/T)"})
+    speed_weight: float = field(default=20.0, metadata={"help": "cost per m/s of mean speed error"})
+    effort_weight: float = field(default=0.2, metadata={"help": "cost per unit of mean sum of activation^2"})
+    symmetry_weight: float = field(default=10.0, metadata={"help": "cost per unit of step symmetry index"})
+    lean_weight: float = field(default=20.0, metadata={"help": "cost per rad of mean trunk lean beyond lean_free"})
+    lean_free: float = field(default=0.1, metadata={"help": "trunk lean (rad) that costs nothing"})
+    gait_weight: float = field(default=0.0, metadata={
+        "help": "cost per deg of hip / knee / ankle gait-cycle RMSE against the reference (0: off)"})
+    stance_weight: float = field(default=0.0, metadata={
+        "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
+    workers: int = field(default=2, metadata={"help": "worker processes (1: evaluate in this process)"})
+    ray_address: str | None = field(default=None, metadata={
+        "help": "evaluate on a Ray cluster at this address ('auto', 'ray://host:10001'); needs the ray extra"})
+    progress: bool = field(default=True, metadata={"help": "show a progress bar"})
+
+    def __post_init__(self) -> None:
+        env_id_for(self.env)
+        object.__setattr__(self, "phases", tuple(float(p) for p in self.phases))
+        for name in ("popsize", "generations", "workers"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"OptimizeConfig.{name} must be an integer >= 1, got {v!r}")
+        if self.popsize < 2:
+            raise ValueError(f"OptimizeConfig.popsize must be >= 2, got {self.popsize}")
+        for name in ("speed", "sigma0", "episode_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
+        for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
+                     "gait_weight", "stance_weight"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
+        if self.frontal_sigma is not None and not self.frontal_sigma > 0:
+            raise ValueError(f"OptimizeConfig.frontal_sigma must be > 0 or none, got {self.frontal_sigma!r}")
+        if self.max_minutes is not None and not self.max_minutes > 0:
+            raise ValueError(f"OptimizeConfig.max_minutes must be > 0 or none, got {self.max_minutes!r}")
+        if not self.phases:
+            raise ValueError("OptimizeConfig.phases needs at least one starting phase")
+        if not 0.0 <= self.init_activation <= 1.0:
+            raise ValueError(f"OptimizeConfig.init_activation must be in [0, 1], got {self.init_activation!r}")
+
+    @property
+    def env_id(self) -> str:
+        return env_id_for(self.env)
+
+    @property
+    def dimension(self) -> int:
+        return 2 if "Walk2D" in self.env_id else 3
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        return {"init": "reference", "init_activation": self.init_activation}
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(round(self.episode_s / 0.01))
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        d["phases"] = list(self.phases)
+        return d
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any], source: str = "config") -> OptimizeConfig:
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(raw) - names)
+        if unknown:
+            raise ValueError(f"{source}: unknown OptimizeConfig field(s) {unknown}")
+        kw = dict(raw)
+        if "phases" in kw:
+            kw["phases"] = tuple(kw["phases"])
+        return cls(**kw)
+
+
+# -- one episode --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class EpisodeRecord:
+    """What the cost needs of one episode (control steps of ``dt``; arrays of shape ``(n,)`` per step).
+
+    Attributes:
+        dt: s per step. horizon_s: the episode limit T (s). fell: ended by the env's termination.
+        x: forward pelvis position (m, ground frame), steps 0..n. lean: trunk forward lean (rad).
+        effort: sum over muscles of activation^2 (1). grf_r, grf_l: vertical ground reaction (N).
+        unstable: the physics blew up (counts as a fall).
+        joints: ``{"knee_angle_r": (n,) rad, ...}`` hip flexion, knee and ankle angles of both legs.
+    """
+
+    dt: float
+    horizon_s: float
+    fell: bool
+    x: FloatArray
+    lean: FloatArray
+    effort: FloatArray
+    grf_r: FloatArray
+    grf_l: FloatArray
+    unstable: bool = False
+    joints: dict[str, FloatArray] = field(default_factory=dict)
+
+    @property
+    def duration(self) -> float:
+        return (len(self.x) - 1) * self.dt
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """Summary and cost of one episode (s, m/s, 1)."""
+
+    phase: float
+    duration: float
+    fell: bool
+    speed: float
+    effort: float
+    symmetry: float
+    lean: float
+    cost: float
+    gait_rmse: float = float("nan")
+    stance_fraction: float = float("nan")
+
+
+def step_symmetry(rec: EpisodeRecord) -> float:
+    """Step-time symmetry index of the episode (:func:`musclewalk.evaluation.metrics.step_symmetry_index`);
+    NaN with fewer than one step each side."""
+    from musclewalk.evaluation.metrics import heel_strikes_from_grf, step_symmetry_index
+
+    t = np.arange(len(rec.grf_r)) * rec.dt
+    return step_symmetry_index(heel_strikes_from_grf(t, rec.grf_r), heel_strikes_from_grf(t, rec.grf_l))
+
+
+#: Joints whose gait cycles the ``gait_weight`` term compares with the reference.
+GAIT_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
+#: The RMSE (deg) charged for a foot with fewer than 2 heel strikes.
+NO_CYCLE_RMSE = 60.0
+TARGET_STANCE = 0.6
+
+
+def gait_terms(rec: EpisodeRecord, reference: dict[str, FloatArray] | None) -> tuple[float, float]:
+    """(mean gait-cycle RMSE in deg over GAIT_JOINTS and both feet, mean stance fraction) of an episode.
+
+    ``reference``: ``{joint: (101,) deg}`` right-leg mean cycle from heel strike (left cycles compare with it).
+    A foot with fewer than 2 strikes counts :data:`NO_CYCLE_RMSE` and a stance fraction of 0.
+    """
+    from musclewalk.evaluation.metrics import heel_strikes_from_grf, segment_cycles, stance_fraction
+
+    t = np.arange(len(rec.grf_r)) * rec.dt + rec.dt
+    errs, sfs = [], []
+    for s, grf in (("r", rec.grf_r), ("l", rec.grf_l)):
+        st = heel_strikes_from_grf(t, grf)
+        if st.size < 2:
+            errs += [NO_CYCLE_RMSE] * len(GAIT_JOINTS)
+            sfs.append(0.0)
+            continue
+        sfs.append(stance_fraction(t, grf, st))
+        if reference is None:
+            continue
+        for j in GAIT_JOINTS:
+            cyc = segment_cycles(t, np.rad2deg(rec.joints[f"{j}_{s}"]), st, 101)
+            errs.append(float(np.mean(np.sqrt(np.mean((cyc - reference[j]) ** 2, axis=1)))))
+    return (float(np.mean(errs)) if errs else float("nan")), float(np.mean(sfs))
+
+
+def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
+                 reference: dict[str, FloatArray] | None = None) -> EpisodeResult:
+    """The cost of one episode (module docstring); pure. ``reference``: see :func:`gait_terms` (needed only
+    with ``gait_weight`` > 0)."""
+    t = rec.duration
+    speed = (float(rec.x[-1] - rec.x[0]) / t) if t > 0 else 0.0
+    effort = float(np.mean(rec.effort)) if len(rec.effort) else 0.0
+    sym = step_symmetry(rec)
+    lean = float(np.mean(np.maximum(np.abs(rec.lean) - cfg.lean_free, 0.0))) if len(rec.lean) else 0.0
+    survived = min(t / rec.horizon_s, 1.0) if not (rec.fell or rec.unstable) else min(t / rec.horizon_s, 1.0 - 1e-9)
+    cost = (cfg.fall_weight * (1.0 - survived) + cfg.speed_weight * abs(speed - cfg.speed) + cfg.effort_weight * effort
+            + cfg.symmetry_weight * (1.0 if math.isnan(sym) else sym) + cfg.lean_weight * lean)
+    g_rmse, sf = float("nan"), float("nan")
+    if cfg.gait_weight > 0 or cfg.stance_weight > 0:
+        if cfg.gait_weight > 0 and reference is None:
+            raise ValueError("gait_weight > 0 needs the reference gait cycles")
+        g_rmse, sf = gait_terms(rec, reference if cfg.gait_weight > 0 else None)
+        cost += cfg.stance_weight * abs(sf - TARGET_STANCE)
+        if cfg.gait_weight > 0:
+            cost += cfg.gait_weight * g_rmse
+    return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf)
+
+
+_REFERENCES: dict[str, dict[str, FloatArray]] = {}
+
+
+def reference_cycles(name: str = "overground") -> dict[str, FloatArray]:
+    """``{joint: (101,) deg}`` the reference's right-leg mean cycle of GAIT_JOINTS (cached per process)."""
+    if name not in _REFERENCES:
+        from musclewalk.envs.walk import load_reference
+
+        ref = load_reference(name)
+        pos, _ = ref.sample(np.linspace(0.0, 1.0, 101))
+        _REFERENCES[name] = {j: np.rad2deg(pos[:, ref.index(f"{j}_r")]) for j in GAIT_JOINTS}
+    return _REFERENCES[name]
+
+
+_ENVS: dict[str, Any] = {}
+
+
+def _env(env_id: str, env_kwargs: dict[str, Any], steps: int) -> Any:
+    key = json.dumps([env_id, env_kwargs, steps], sort_keys=True)
+    if key not in _ENVS:
+        import gymnasium as gym
+
+        import musclewalk.envs  # noqa: F401
+
+        _ENVS[key] = gym.make(env_id, max_episode_steps=steps, **env_kwargs)
+    return _ENVS[key]
+
+
+def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], episode_s: float,
+                phase: float) -> EpisodeRecord:
+    """One episode of the reflex controller from the reference at ``phase`` (env cached per process)."""
+    from musclewalk.control.reflex import ReflexController
+
+    steps = int(round(episode_s / 0.01))
+    env = _env(env_id, env_kwargs, steps)
+    u = env.unwrapped
+    L = u.observation_layout
+    ctrl = ReflexController(params, env_id, env_kwargs)
+    obs, _ = env.reset(seed=0, options={"phase": phase})
+    ctrl.reset(env)
+    p = u.physics
+    ix = p.coordinates.index("pelvis_tx")
+    act, tilt = L["muscle_activation"].slice, L.index("joint_pos", "pelvis_tilt")
+    fr, fl = L.index("foot_r_force", "y"), L.index("foot_l_force", "y")
+    x, lean, eff, gr, gl = [p.coordinate_values()[ix]], [], [], [], []
+    jnames = [f"{j}_{s}" for j in GAIT_JOINTS for s in "rl"]
+    jidx = [L.index("joint_pos", n) for n in jnames]
+    joints: list[NDArray[np.float32]] = []
+    terminated = truncated = unstable = False
+    while not (terminated or truncated):
+        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
+        unstable = bool(info.get("sim_unstable", False))
+        if unstable:
+            break
+        x.append(p.coordinate_values()[ix])
+        a = obs[act].astype(np.float64)
+        eff.append(float(a @ a))
+        lean.append(-float(obs[tilt]))
+        gr.append(float(obs[fr]))
+        gl.append(float(obs[fl]))
+        joints.append(obs[jidx])
+    jarr = np.asarray(joints, dtype=np.float64).reshape(-1, len(jnames))
+    return EpisodeRecord(float(u.dt), steps * float(u.dt), bool(terminated), np.asarray(x), np.asarray(lean),
+                         np.asarray(eff), np.asarray(gr), np.asarray(gl), unstable,
+                         {n: jarr[:, k] for k, n in enumerate(jnames)})
+
+
+def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig) -> list[EpisodeResult]:
+    """Every start of one candidate (multipliers ``x``)."""
+    params = ReflexParams(cfg.dimension, np.asarray(x, dtype=np.float64), cfg.env_id, cfg.env_kwargs, cfg.speed)
+    ref = reference_cycles() if cfg.gait_weight > 0 else None
+    return [episode_cost(run_episode(params, cfg.env_id, cfg.env_kwargs, cfg.episode_s, ph), cfg, ph, ref)
+            for ph in cfg.phases]
+
+
+def _evaluate_job(job: tuple[list[float], dict[str, Any]]) -> list[EpisodeResult]:
+    x, cfg = job
+    return evaluate_candidate(x, OptimizeConfig.from_dict(cfg))
+
+
+# -- parallel evaluation -------------------------------------------------------------------------------------
+class Evaluator:
+    """Maps candidates to their episode results: in process, on a process pool, or on Ray."""
+
+    def __init__(self, cfg: OptimizeConfig) -> None:
+        self.cfg = cfg
+        self._pool: Any = None
+        self._ray: Any = None
+        if cfg.ray_address is not None:
+            try:
+                import ray
+            except ImportError as exc:
+                raise ValueError("--ray-address needs Ray: pip install 'musclewalk[ray]'") from exc
+            if not ray.is_initialized():
+                ray.init(address=cfg.ray_address)
+            self._ray = (ray, ray.remote(_evaluate_job))
+        elif cfg.workers > 1:
+            import multiprocessing as mp
+
+            self._pool = mp.get_context("spawn").Pool(cfg.workers)
+
+    def map(self, xs: Sequence[Sequence[float]]) -> list[list[EpisodeResult]]:
+        cfg = self.cfg.to_dict()
+        jobs = [([float(v) for v in x], cfg) for x in xs]
+        if self._ray is not None:
+            ray, remote = self._ray
+            return list(ray.get([remote.remote(j) for j in jobs]))
+        if self._pool is not None:
+            return list(self._pool.map(_evaluate_job, jobs, chunksize=1))
+        return [_evaluate_job(j) for j in jobs]
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool.join()
+            self._pool = None
+
+    def __enter__(self) -> Evaluator:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
+
+
+# -- the run ---------------------------------------------------------------------------------------------
+@dataclass
+class RunState:
+    """What state.pkl holds (everything a resume needs)."""
+
+    es: Any
+    rng_state: Any
+    generation: int = 0
+    episodes: int = 0
+    wall_s: float = 0.0
+    best_x: list[float] | None = None
+    best_cost: float = math.inf
+    best_results: list[EpisodeResult] = field(default_factory=list)
+    log: list[dict[str, float]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class OptimizeResult:
+    run_dir: Path
+    generation: int
+    episodes: int
+    wall_s: float
+    best_cost: float
+    best: ReflexParams
+    best_results: list[EpisodeResult]
+
+
+def start_point(cfg: OptimizeConfig) -> FloatArray:
+    """Initial multipliers: nominal, or ``init_params`` extended to the run's dimension."""
+    if cfg.init_params is None:
+        return P.nominal(cfg.dimension)
+    return P.extend(ReflexParams.load(cfg.init_params), cfg.dimension)
+
+
+def _new_state(cfg: OptimizeConfig) -> RunState:
+    import cma
+
+    lo, hi = P.bounds(cfg.dimension)
+    x0 = np.clip(start_point(cfg), lo, hi)
+    stds = None
+    if cfg.dimension == 3 and cfg.frontal_sigma is not None:
+        stds = np.ones(len(x0))
+        stds[len(P.SAGITTAL):] = cfg.frontal_sigma / cfg.sigma0
+    np.random.seed(cfg.seed)  # cma samples from numpy's global RNG (its own "seed" option treats 0 as "time")
+    opts = {"popsize": cfg.popsize, "seed": np.nan, "bounds": [list(lo), list(hi)], "verbose": -9,
+            "CMA_stds": None if stds is None else list(stds), "maxiter": 10**9, "tolfun": 0, "tolx": 0,
+            "tolfunhist": 0, "tolstagnation": 10**9}
+    es = cma.CMAEvolutionStrategy(list(x0), cfg.sigma0, opts)
+    return RunState(es=es, rng_state=np.random.get_state())
+
+
+def _check_resume(cfg: OptimizeConfig, run_dir: Path) -> None:
+    saved = read_json_object(run_dir / CONFIG_FILE)
+    now = cfg.to_dict()
+    diff = [k for k in now if k not in RESUMABLE and saved.get(k) != now[k]]
+    if diff:
+        d = ", ".join(f"{k}: {saved.get(k)!r} -> {now[k]!r}" for k in diff)
+        raise ValueError(f"{run_dir / CONFIG_FILE}: a resumed run must keep its config (only {', '.join(RESUMABLE)} "
+                         f"may change); differs: {d}")
+
+
+def _write_log(path: Path, log: list[dict[str, float]]) -> None:
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(LOG_COLUMNS), lineterminator="\n")
+    w.writeheader()
+    for row in log:
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    atomic_write_text(path, buf.getvalue())
+
+
+def read_log(path: str | os.PathLike[str]) -> list[dict[str, float]]:
+    """A run's log.csv as rows of floats."""
+    with open(path, newline="") as f:
+        return [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def plot_curve(log: Sequence[dict[str, float]], path: str | os.PathLike[str], title: str = "") -> Path:
+    """Learning curve PNG: wall minutes vs best cost, best survival (s) and best speed (m/s)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    m = [r["wall_min"] for r in log]
+    fig, ax = plt.subplots(1, 3, figsize=(12, 3.4))
+    ax[0].plot(m, [r["best_cost"] for r in log], label="best")
+    ax[0].plot(m, [r["gen_median_cost"] for r in log], alpha=0.5, label="generation median")
+    ax[0].set(xlabel="wall time (min)", ylabel="cost", yscale="log")
+    ax[0].legend()
+    ax[1].plot(m, [r["best_duration_s"] for r in log])
+    ax[1].set(xlabel="wall time (min)", ylabel="best candidate: mean survival (s)")
+    ax[2].plot(m, [r["best_speed"] for r in log])
+    ax[2].set(xlabel="wall time (min)", ylabel="best candidate: mean speed (m/s)")
+    fig.suptitle(title)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def _best_params(cfg: OptimizeConfig, st: RunState, command: str | None) -> ReflexParams:
+    res = st.best_results
+    prov = {"optimizer": "CMA-ES (cma)", "command": command, "seed": cfg.seed, "generation": st.generation,
+            "episodes": st.episodes, "wall_min": round(st.wall_s / 60, 3), "cost": st.best_cost,
+            "starts": [dataclasses.asdict(r) for r in res], "config": cfg.to_dict()}
+    return ReflexParams(cfg.dimension, np.asarray(st.best_x), cfg.env_id, cfg.env_kwargs, cfg.speed, prov)
+
+
+def optimize(cfg: OptimizeConfig, run_dir: str | os.PathLike[str], *, command: str | None = None,
+             stop_after: int | None = None, on_generation: Callable[[RunState], None] | None = None) -> OptimizeResult:
+    """Run (or resume) CMA-ES in ``run_dir`` until ``cfg.generations`` / ``cfg.max_minutes``.
+
+    ``stop_after``: return after this many generations of this call (tests simulate a kill with it).
+    """
+    from tqdm.auto import tqdm
+
+    run = Path(run_dir)
+    state_path = run / STATE_FILE
+    if state_path.is_file():
+        _check_resume(cfg, run)
+        with open(state_path, "rb") as f:
+            st: RunState = pickle.load(f)
+        # CMA-ES samples from numpy's global RNG; pickling its bound ``randn`` made a private copy: point it back
+        # at the global one and restore that one's state, so a resumed run continues exactly
+        st.es.opts["randn"] = np.random.randn
+        np.random.set_state(st.rng_state)
+    else:
+        if (run / CONFIG_FILE).exists():
+            _check_resume(cfg, run)
+        run.mkdir(parents=True, exist_ok=True)
+        st = _new_state(cfg)
+    saved_cfg = {k: v for k, v in cfg.to_dict().items()}
+    atomic_write_json(run / CONFIG_FILE, saved_cfg)
+    done = 0
+    bar = tqdm(total=cfg.generations, initial=st.generation, disable=not cfg.progress, desc="cma-es", unit="gen",
+               file=sys.stderr)
+    try:
+        with Evaluator(cfg) as ev:
+            while st.generation < cfg.generations:
+                if cfg.max_minutes is not None and st.wall_s >= 60 * cfg.max_minutes:
+                    break
+                if stop_after is not None and done >= stop_after:
+                    break
+                t0 = time.perf_counter()
+                xs = st.es.ask()
+                results = ev.map(xs)
+                costs = [float(np.mean([r.cost for r in rs])) for rs in results]
+                st.es.tell(xs, costs)
+                k = int(np.argmin(costs))
+                if costs[k] < st.best_cost:
+                    st.best_cost, st.best_x, st.best_results = costs[k], [float(v) for v in xs[k]], results[k]
+                st.generation += 1
+                st.episodes += sum(len(rs) for rs in results)
+                st.wall_s += time.perf_counter() - t0
+                mean = lambda rs, a: float(np.mean([getattr(r, a) for r in rs]))  # noqa: E731
+                row = {"generation": st.generation, "episodes": st.episodes, "wall_min": st.wall_s / 60,
+                       "best_cost": st.best_cost, "best_duration_s": mean(st.best_results, "duration"),
+                       "best_speed": mean(st.best_results, "speed"), "gen_best_cost": costs[k],
+                       "gen_best_duration_s": mean(results[k], "duration"), "gen_best_speed": mean(results[k], "speed"),
+                       "gen_median_cost": float(np.median(costs)), "sigma": float(st.es.sigma)}
+                st.log.append(row)
+                st.rng_state = np.random.get_state()
+                atomic_write_bytes(state_path, pickle.dumps(st))
+                _write_log(run / LOG_FILE, st.log)
+                _best_params(cfg, st, command).save(run / BEST_FILE)
+                if st.generation % 10 == 0:
+                    plot_curve(st.log, run / CURVE_FILE, f"{cfg.env_id} at {cfg.speed} m/s")
+                bar.update(1)
+                bar.set_postfix(best=f"{st.best_cost:.2f}", t=f"{row['best_duration_s']:.1f}s",
+                                v=f"{row['best_speed']:.2f}")
+                done += 1
+                if on_generation is not None:
+                    on_generation(st)
+    finally:
+        bar.close()
+    if st.log:
+        plot_curve(st.log, run / CURVE_FILE, f"{cfg.env_id} at {cfg.speed} m/s")
+    if st.best_x is None:
+        raise ValueError(f"{run}: no generation evaluated (generations {cfg.generations} already done?)")
+    return OptimizeResult(run, st.generation, st.episodes, st.wall_s, st.best_cost, _best_params(cfg, st, command),
+                          st.best_results)
+
+
+def command_line(argv: Sequence[str] | None = None) -> str:
+    """The command as typed (``musclewalk control optimize ...``) for provenance."""
+    args = list(sys.argv[1:] if argv is None else argv)
+    return "musclewalk " + " ".join(shlex.quote(a) for a in args)

@@ -1,0 +1,133 @@
+import json
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from musclewalk.control.optimize import (
+    LOG_COLUMNS,
+    EpisodeRecord,
+    OptimizeConfig,
+    env_id_for,
+    episode_cost,
+    gait_terms,
+    optimize,
+    read_log,
+)
+from musclewalk.control.params import ReflexParams
+
+TINY = dict(popsize=4, generations=3, episode_s=0.3, workers=1, progress=False, sigma0=0.2)
+
+
+def record(n=400, dt=0.01, speed=1.0, fell=False, horizon=4.0, lean=0.0, effort=2.0, period=1.0):
+    t = np.arange(n) * dt
+    x = np.r_[0.0, speed * (t + dt)]
+    # each foot loaded for 60 % of a 1 s cycle, the left half a cycle later: symmetric steps
+    gr = np.where((t % period) < 0.6 * period, 600.0, 0.0)
+    gl = np.where(((t + 0.5 * period) % period) < 0.6 * period, 600.0, 0.0)
+    joints = {f"{j}_{s}": np.zeros(n) for j in ("hip_flexion", "knee_angle", "ankle_angle") for s in "rl"}
+    return EpisodeRecord(dt, horizon, fell, x, np.full(n, lean), np.full(n, effort), gr, gl, False, joints)
+
+
+def test_env_ids():
+    assert env_id_for("Walk2D") == "musclewalk/Walk2D-v1"
+    assert env_id_for("Walk3D-v2") == "musclewalk/Walk3D-v2"
+    assert env_id_for("musclewalk/Walk3D-v1") == "musclewalk/Walk3D-v1"
+    with pytest.raises(ValueError, match="--env must be Walk2D, Walk3D"):
+        env_id_for("Hopper")
+
+
+def test_cost_terms_by_hand():
+    cfg = OptimizeConfig(speed=1.25, fall_weight=100, speed_weight=20, effort_weight=0.2, symmetry_weight=10,
+                         lean_weight=20, lean_free=0.1)
+    # survives the whole 4 s at 1.0 m/s, symmetric, upright: speed and effort terms only
+    r = episode_cost(record(), cfg)
+    assert not r.fell and r.duration == pytest.approx(4.0) and r.speed == pytest.approx(1.0)
+    assert r.symmetry == pytest.approx(0.0, abs=1e-9)
+    assert r.cost == pytest.approx(20 * 0.25 + 0.2 * 2.0)
+    # falls after 2 s of 4, leaning 0.3 rad (0.2 beyond the free 0.1)
+    r = episode_cost(record(n=200, fell=True, lean=0.3), cfg)
+    assert r.fell and r.cost == pytest.approx(100 * 0.5 + 20 * 0.25 + 0.2 * 2.0 + 20 * 0.2, rel=1e-6)
+    # no steps at all: symmetry charged 1
+    rec = record(n=50)
+    r = episode_cost(EpisodeRecord(rec.dt, 4.0, True, rec.x, rec.lean, rec.effort, np.zeros(50), np.zeros(50)), cfg)
+    assert math.isnan(r.symmetry) and r.cost == pytest.approx(100 * (1 - 0.5 / 4) + 20 * 0.25 + 0.4 + 10.0)
+
+
+def test_gait_terms_against_a_flat_reference():
+    ref = {j: np.full(101, 10.0) for j in ("hip_flexion", "knee_angle", "ankle_angle")}
+    rmse, sf = gait_terms(record(), ref)
+    assert rmse == pytest.approx(10.0)           # every joint at 0 deg against a flat 10 deg reference
+    assert sf == pytest.approx(0.6, abs=0.02)
+    cfg = OptimizeConfig(gait_weight=0.5, stance_weight=20.0, symmetry_weight=0, effort_weight=0, speed=1.0)
+    assert episode_cost(record(), cfg, reference=ref).cost == pytest.approx(0.5 * 10.0 + 20 * abs(sf - 0.6))
+    with pytest.raises(ValueError, match="needs the reference"):
+        episode_cost(record(), cfg)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(popsize=1), "popsize must be >= 2"), (dict(workers=0), "workers must be an integer >= 1"),
+    (dict(sigma0=0), "sigma0 must be > 0"), (dict(phases=()), "at least one starting phase"),
+    (dict(env="Hopper"), "--env must be"), (dict(speed_weight=-1), "speed_weight must be finite and >= 0"),
+])
+def test_config_errors(kw, match):
+    with pytest.raises(ValueError, match=match):
+        OptimizeConfig(**kw)
+
+
+def test_tiny_run_writes_every_artifact(tmp_path):
+    cfg = OptimizeConfig(**TINY)
+    r = optimize(cfg, tmp_path / "run", command="musclewalk control optimize ...")
+    run = tmp_path / "run"
+    assert r.generation == 3 and r.episodes == 12
+    log = read_log(run / "log.csv")
+    assert [row["generation"] for row in log] == [1, 2, 3] and list(log[0]) == list(LOG_COLUMNS)
+    assert all(b <= a for a, b in zip([x["best_cost"] for x in log], [x["best_cost"] for x in log][1:]))
+    best = ReflexParams.load(run / "best.json")
+    assert best.dimension == 2 and best.provenance["seed"] == 0 and best.provenance["generation"] == 3
+    assert best.env_kwargs == {"init": "reference", "init_activation": 0.1}
+    assert json.loads((run / "config.json").read_text())["popsize"] == 4
+    assert (run / "curve.png").stat().st_size > 1000
+    assert not [p for p in run.iterdir() if p.name.startswith(".")]  # no temporary file left behind
+    # the best episode's survival is what the log says
+    assert log[-1]["best_duration_s"] == pytest.approx(np.mean([e.duration for e in r.best_results]))
+
+
+def test_resume_equals_an_uninterrupted_run(tmp_path):
+    cfg = OptimizeConfig(**TINY)
+    full = optimize(cfg, tmp_path / "full")
+    part = optimize(cfg, tmp_path / "part", stop_after=1)   # "killed" after the first generation's checkpoint
+    assert part.generation == 1
+    with open(tmp_path / "part" / "state.pkl", "rb") as f:
+        assert pickle.load(f).generation == 1
+    np.random.seed(12345)                                   # whatever ran in between must not matter
+    resumed = optimize(cfg, tmp_path / "part")
+    assert resumed.generation == 3 and resumed.episodes == full.episodes
+    assert resumed.best_cost == full.best_cost
+    assert np.array_equal(resumed.best.multipliers, full.best.multipliers)
+    a, b = read_log(tmp_path / "full" / "log.csv"), read_log(tmp_path / "part" / "log.csv")
+    for ra, rb in zip(a, b):
+        assert {k: v for k, v in ra.items() if k != "wall_min"} == {k: v for k, v in rb.items() if k != "wall_min"}
+
+
+def test_resume_refuses_a_changed_config(tmp_path):
+    cfg = OptimizeConfig(**TINY)
+    optimize(cfg, tmp_path / "run", stop_after=1)
+    with pytest.raises(ValueError, match=r"differs: speed: 1.25 -> 1.5"):
+        optimize(OptimizeConfig(**{**TINY, "speed": 1.5}), tmp_path / "run")
+    # generations may change on a resume
+    r = optimize(OptimizeConfig(**{**TINY, "generations": 2}), tmp_path / "run")
+    assert r.generation == 2
+
+
+def test_start_from_a_2d_file_in_3d(tmp_path):
+    x = np.full(37, 1.1)
+    ReflexParams(2, x).save(tmp_path / "p2.json")
+    cfg = OptimizeConfig(**{**TINY, "env": "Walk3D", "generations": 1, "init_params": str(tmp_path / "p2.json"),
+                            "frontal_sigma": 0.5})
+    r = optimize(cfg, tmp_path / "run3d")
+    assert r.best.dimension == 3 and r.best.multipliers.shape == (45,)
+    with open(tmp_path / "run3d" / "state.pkl", "rb") as f:
+        es = pickle.load(f).es
+    assert es.x0[0] == pytest.approx(1.1) and es.x0[40] == pytest.approx(1.0)
