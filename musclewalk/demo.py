@@ -31,10 +31,10 @@ from musclewalk.model.assets import MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.mjcf_build import build_xml
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
-from musclewalk.model.stepping import HillStepper
+from musclewalk.model.stepping import ThelenStepper
 from musclewalk.motion.mot import table_from_rollout, write_mot
 
-ENV_FOR_MODEL = {"gait14dof22musc": "musclewalk/Walk3D-v1", "gait14dof22musc_planar": "musclewalk/Walk2D-v1"}
+ENV_FOR_MODEL = {"gait14dof22musc": "musclewalk/Walk3D-v2", "gait14dof22musc_planar": "musclewalk/Walk2D-v2"}
 
 
 @dataclass(frozen=True)
@@ -86,7 +86,7 @@ def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     atomic_write_text(out / f"{cfg.model}.xml", xml)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
-    stepper = HillStepper(model, data)  # the environments' physics (v1)
+    stepper = ThelenStepper(model, data)  # the current environments' physics (v2)
     standing_state(model, data)
     t0 = time.perf_counter()
     log = simulate(model, data, constant_excitation(model.nu, cfg.excitation), cfg.seconds, stepper=stepper)

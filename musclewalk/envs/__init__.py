@@ -33,7 +33,7 @@ ENV_IDS: dict[str, dict[str, str]] = {
     "musclewalk/Walk2D-v0": {"model": "gait14dof22musc_planar", "physics": "mujoco"},
 }
 #: The current version of each environment.
-DEFAULT_ENV_ID = "musclewalk/Walk3D-v1"
+DEFAULT_ENV_ID = "musclewalk/Walk3D-v2"
 
 for _id, _kwargs in ENV_IDS.items():
     if _id not in gym.registry:

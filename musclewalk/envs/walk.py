@@ -41,12 +41,17 @@ def load_reference(name: str) -> ReferenceMotion:
 
 
 class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
-    """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v1``, ``Walk2D-v1``).
+    """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v2``, ``Walk2D-v2``).
 
     ## Model
     OpenSim's ``gait14dof22musc`` (3-D: 14 DoF, or its planar variant: 9 DoF) built into MuJoCo by
     :mod:`musclewalk.model.mjcf_build`; Y up, X forward, Z to the right. Physics timestep 0.005 s.
-    ``physics='musclewalk'`` (v1, the default) steps it with :class:`~musclewalk.model.stepping.HillStepper`:
+    ``physics='thelen'`` (v2) has OpenSim's Thelen2003 muscles (:class:`~musclewalk.model.stepping.ThelenStepper`,
+    :mod:`musclewalk.model.thelen`): elastic tendons with the fibre length as a state (the tendon-fibre
+    equilibrium solved every step, backward Euler in the fibre velocity), the Thelen curves and constant-thickness
+    pennation of the ``.osim``, and OpenSim's activation law integrated exactly over each step (activation in
+    [0.01, 1]); isometric moments at hip and ankle within 1 % of OpenSim 4.6 (``benchmarks/check_muscles.py``).
+    Its stepping is v1's. ``physics='musclewalk'`` (v1) steps it with :class:`~musclewalk.model.stepping.HillStepper`:
     MuJoCo's ``discrete`` integrator, each muscle's exact Hill force applied explicitly every step, and bounds
     of the muscles' damping and stiffness as implicit joint terms, so contacts and couplings are solved in the
     same damped metric that integrates the velocities (under random excitation the feet stay within 6 mm of
@@ -72,7 +77,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | 78:117  | body_pos_rot          | 13x3 | rad        | orientations, body-fixed XYZ Euler (OpenSim's)  |
     | 117:156 | body_vel_rot          | 13x3 | rad/s      | angular velocities, ground frame                |
     | 156:178 | muscle_fiber_force    | 22   | N          | fibre tension (tendon tension / cos pennation)  |
-    | 178:200 | muscle_fiber_length   | 22   | m          | fibre length (rigid tendon)                     |
+    | 178:200 | muscle_fiber_length   | 22   | m          | fibre length (v2: its state; v0/v1: rigid tendon)|
     | 200:222 | muscle_fiber_velocity | 22   | m/s        | fibre lengthening velocity                      |
     | 222:244 | muscle_activation     | 22   | 1          | activation                                      |
     | 244:261 | joint_pos             | 17   | rad, m     | the 17 OpenSim coordinates, locked ones too     |
@@ -122,6 +127,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     if the physics blows up (MuJoCo's bad qpos / qvel / qacc warnings), so a training run does not crash.
 
     ## Version history
+    - v2: OpenSim's Thelen2003 muscles (``physics='thelen'``): elastic tendons, exact activation dynamics; the
+      fibre read-outs are the fibre state. Same observation layout, action, reward and episodes as v1.
     - v1: musclewalk's physics (``physics='musclewalk'``): discrete integrator with the muscles' damping and
       stiffness on the joints. Same observation, action, reward and episodes as v0.
     - v0: first version: the MJCF's own MuJoCo muscles under ``implicitfast`` (``physics='mujoco'``).

@@ -1,6 +1,6 @@
 """``musclewalk act train`` (phase 2).
 
-    musclewalk act train --env musclewalk/Walk3D-v1 --encoder runs/ae66 --out runs/ppo_ae66
+    musclewalk act train --env musclewalk/Walk3D-v2 --encoder runs/ae66 --out runs/ppo_ae66
     musclewalk act train --encoder none --env-kwargs '{"init": "reference"}' --out runs/ppo_raw --config ppo.json
     musclewalk act train --resume runs/ppo_raw            # after a crash: on from the latest checkpoint
     musclewalk act train --reward amp --style-weight 0.7 --goal-weight 0.3 --out runs/amp

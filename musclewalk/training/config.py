@@ -47,7 +47,7 @@ class TrainConfig:
     """Configuration of ``musclewalk act train`` (one PPO run). Every field is a ``--field-name`` option."""
 
     # -- environment -------------------------------------------------------------------------------------------
-    env_id: str = field(default="musclewalk/Walk3D-v1", metadata={"help": "gymnasium id of the environment"})
+    env_id: str = field(default="musclewalk/Walk3D-v2", metadata={"help": "gymnasium id of the environment"})
     env_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
         "help": "keyword arguments of gymnasium.make (WalkConfig fields), JSON on the command line, "
                 "e.g. '{\"init\": \"reference\"}'"})

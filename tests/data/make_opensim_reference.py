@@ -157,6 +157,7 @@ def moment_arms_2d() -> None:
 
 if __name__ == "__main__":
     osim.Logger.setLevelString("error")
+    osim.Logger.removeFileSink()  # no opensim.log left behind
     isometric()
     moment_arms_2d()
     activation_step()

@@ -21,7 +21,7 @@ def test_see_collect_fit_report_end_to_end(tmp_path, capsys):
     enc = load_encoder(ae)
     assert enc.config.epochs == 2 and enc.config.batch_size == 32 and enc.latent_dim == 8
     rec = enc.metrics["preprocessing"]
-    assert rec["stride"] == {"k": 2, "rule": "fixed"} and rec["dataset"]["env_id"] == "musclewalk/Walk3D-v1"
+    assert rec["stride"] == {"k": 2, "rule": "fixed"} and rec["dataset"]["env_id"] == "musclewalk/Walk3D-v2"
     assert len(rec["split"]["test_episodes"]) == 1 and enc.metrics["test"]["n"] > 0
     # the encoder's z-score statistics are those of the raw training split (normalised once, by the encoder)
     assert np.all(np.abs(enc.standardiser.mean) < 1e5) and enc.standardiser.std.max() > 1.0

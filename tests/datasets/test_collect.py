@@ -26,7 +26,7 @@ def test_tiny_dataset_shapes_dtype_provenance(tiny_dataset):
         assert st[0] == 0 and np.array_equal(st, np.arange(len(st))) and len(st) <= TINY.max_episode_steps + 1
     meta = json.loads((tiny_dataset / DATASET_FILE).read_text())
     assert meta["complete"] is True and meta["n_rows"] == len(ds) and meta["n_episodes"] == 3
-    assert meta["env"]["id"] == "musclewalk/Walk3D-v1" and meta["env"]["version"] == 1
+    assert meta["env"]["id"] == "musclewalk/Walk3D-v2" and meta["env"]["version"] == 2
     assert meta["env"]["kwargs"] == {"init": "reference", "reset_noise_scale": 0.05}
     assert meta["policy"]["kind"] == "random" and meta["policy"]["tau_s"] == 0.1
     assert meta["config"]["seed"] == 7 and meta["config"]["max_episode_steps"] == 40

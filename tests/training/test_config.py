@@ -19,7 +19,7 @@ def test_defaults_are_the_study_table():
         "pi_layers": (312, 312, 312), "vf_layers": (312, 312, 312), "max_episode_steps": 1000,
     }
     assert {k: getattr(c, k) for k in study} == study
-    assert c.env_id == "musclewalk/Walk3D-v1" and c.vec_env == "dummy" and c.action_transform == "clip"
+    assert c.env_id == "musclewalk/Walk3D-v2" and c.vec_env == "dummy" and c.action_transform == "clip"
     assert c.reward == "imitation" and c.encoder is None and c.obs_normalization == "auto"
     assert policy_kwargs(c)["net_arch"] == {"pi": [312] * 3, "vf": [312] * 3}
 
