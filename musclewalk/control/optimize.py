@@ -179,7 +179,8 @@ class EpisodeRecord:
 
     Attributes:
         dt: s per step. horizon_s: the episode limit T (s). fell: ended by the env's termination.
-        x: forward pelvis position (m, ground frame), steps 0..n. lean: trunk forward lean (rad).
+        x: forward pelvis position (m, ground frame), steps 0..n. lean: trunk forward lean (rad; the torso's
+            pitch, minus its Euler angle about z, as ``control evaluate`` measures it).
         effort: sum over muscles of activation^2 (1). grf_r, grf_l: vertical ground reaction (N).
         unstable: the physics blew up (counts as a fall).
         joints: ``{"knee_angle_r": (n,) rad, ...}`` hip flexion, knee and ankle angles of both legs.
@@ -323,7 +324,7 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     ctrl.reset(env)
     p = u.physics
     ix = p.coordinates.index("pelvis_tx")
-    act, tilt = L["muscle_activation"].slice, L.index("joint_pos", "pelvis_tilt")
+    act, torso = L["muscle_activation"].slice, L.index("body_pos_rot", "torso.z")
     fr, fl = L.index("foot_r_force", "y"), L.index("foot_l_force", "y")
     x, lean, eff, gr, gl = [p.coordinate_values()[ix]], [], [], [], []
     jnames = [f"{j}_{s}" for j in GAIT_JOINTS for s in "rl"]
@@ -338,7 +339,7 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
         x.append(p.coordinate_values()[ix])
         a = obs[act].astype(np.float64)
         eff.append(float(a @ a))
-        lean.append(-float(obs[tilt]))
+        lean.append(-float(obs[torso]))
         gr.append(float(obs[fr]))
         gl.append(float(obs[fl]))
         joints.append(obs[jidx])

@@ -1,0 +1,71 @@
+import math
+
+import numpy as np
+import pytest
+
+from musclewalk.control.gait import evaluate_params, gait_metrics, summarise
+from musclewalk.control.params import ReflexParams
+from musclewalk.evaluation.rollout import Rollout
+
+COORDS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty", "pelvis_tz", "hip_flexion_r",
+          "hip_adduction_r", "hip_rotation_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "hip_adduction_l",
+          "hip_rotation_l", "knee_angle_l", "ankle_angle_l", "lumbar_extension")
+
+
+def synthetic(T=6.0, dt=0.01, period=1.0, stance=0.6, speed=1.2, knee_peak=60.0):
+    """A hand-made walk: 1 s cycles, each foot loaded 60 % of its cycle (left half a cycle later), the knee
+    flexing to ``knee_peak`` deg in swing, the foot toes-up at each strike."""
+    t = np.arange(0, T + dt / 2, dt)
+    n = len(t)
+    q = np.zeros((n, len(COORDS)))
+    q[:, COORDS.index("pelvis_tx")] = speed * t
+    q[:, COORDS.index("pelvis_tz")] = 0.05 * np.sin(t)
+    ph_r = (t % period) / period
+    ph_l = ((t + 0.5 * period) % period) / period
+    for s, ph in (("r", ph_r), ("l", ph_l)):
+        swing = np.clip((ph - stance) / (1 - stance), 0, 1)
+        q[:, COORDS.index(f"knee_angle_{s}")] = -np.deg2rad(knee_peak) * np.sin(np.pi * swing)
+    grf = lambda ph: np.c_[np.zeros(n), np.where((ph > 0.005) & (ph < stance), 700.0, 0.0), np.zeros(n)]  # noqa
+    r = Rollout(time=t, phase=t, coordinate_names=COORDS, free_coordinates=COORDS, tracked_coordinates=(),
+                coordinates=q, reference=q.copy(), muscles=("a",), activation=np.zeros((n, 1)),
+                fiber_force=np.zeros((n, 1)), grf_r=grf(ph_r), grf_l=grf(ph_l), cycle_duration=period)
+    extra = {"foot_pitch_r": np.full(n, 0.1), "foot_pitch_l": np.full(n, -0.1), "torso_pitch": np.full(n, -0.1)}
+    return r, extra
+
+
+def test_gait_metrics_of_a_hand_made_walk():
+    r, extra = synthetic()
+    ref = {j: np.zeros(101) for j in ("hip_flexion", "knee_angle", "ankle_angle")}
+    m, cycles = gait_metrics(r, extra, ref)
+    assert m["speed"] == pytest.approx(1.2) and not m["fell"]
+    assert m["stride_time_r"] == pytest.approx(1.0, abs=0.01) and m["stride_length_r"] == pytest.approx(1.2, abs=0.02)
+    assert m["stance_fraction_r"] == pytest.approx(0.6, abs=0.02)
+    assert m["stance_fraction_l"] == pytest.approx(0.6, abs=0.02)
+    assert m["symmetry_index"] == pytest.approx(0.0, abs=0.02)
+    assert m["knee_swing_peak_r"] == pytest.approx(60.0, abs=0.5)
+    assert m["heel_strike_first_r"] == 1.0 and m["heel_strike_first_l"] == 0.0   # left foot lands toes-down
+    assert m["trunk_lean_mean"] == pytest.approx(math.degrees(0.1))
+    assert m["lateral_drift"] == pytest.approx(0.05, abs=1e-3)
+    assert cycles["knee_angle_r"].shape[1] == 101 and m["rmse_hip_flexion_r"] == 0.0
+    s = summarise([m])
+    assert s["targets_met"]["stance_fraction"] and s["targets_met"]["knee_swing_peak"]
+    assert s["targets_met"]["speed"] and not s["targets_met"]["heel_strike_first"]
+
+
+def test_asymmetric_steps_show_in_the_index():
+    r, extra = synthetic()
+    # shift the left foot's loading 0.1 s later: right steps 0.6 s, left steps 0.4 s -> SI = 2 * 0.2 / 1.0
+    n = len(r.time)
+    ph_l = ((r.time + 0.4) % 1.0)
+    r.grf_l[:, 1] = np.where((ph_l > 0.005) & (ph_l < 0.6), 700.0, 0.0)
+    m, _ = gait_metrics(r, extra, {j: np.zeros(101) for j in ("hip_flexion", "knee_angle", "ankle_angle")})
+    assert m["symmetry_index"] == pytest.approx(0.4, abs=0.03) and n > 0
+
+
+def test_evaluate_writes_its_report(tmp_path):
+    f = ReflexParams.nominal(2, env_kwargs={"init_activation": 0.1}).save(tmp_path / "p.json")
+    ev = evaluate_params(f, seconds=0.5, phases=(0.3,), out=tmp_path / "ev")
+    assert ev["summary"]["episodes"] == 1 and ev["episodes"][0]["duration"] == pytest.approx(0.5)
+    for name in ("evaluation.json", "evaluation.md", "gait_cycles.png", "episode_0_phase_0.30.mot"):
+        assert (tmp_path / "ev" / name).stat().st_size > 0
+    assert "| no fall |" in (tmp_path / "ev" / "evaluation.md").read_text()
