@@ -65,12 +65,20 @@ IntArray = NDArray[np.intp]
 #: fibre length (m), tendon slack length (m), fibre height ``l_opt sin(alpha_opt)`` (m), max contraction velocity
 #: (m/s), FmaxTendonStrain, FmaxMuscleStrain, KshapeActive, KshapePassive, Af, Flen, fv_linear_extrap_threshold,
 #: minimum_activation, activation and deactivation time constants (s), the shortest fibre (m).
+#: Then constants derived from them once (:func:`thelen_parameters`) for the per-step kernel: the toe strain,
+#: the tendon's linear slope, ``1 / (exp(KshapePassive) - 1)``, ``KshapePassive / FmaxMuscleStrain``,
+#: ``1 / KshapeActive``, the eccentric threshold force ``fv_th``, velocity ``w_th`` and slope beyond it,
+#: ``1 / l_TS``, ``1 / l_opt``.
 (TP_F0, TP_LOPT, TP_LTS, TP_HEIGHT, TP_VMAX, TP_E0T, TP_E0M, TP_KACT, TP_KPE, TP_AF, TP_FLEN, TP_THRESH, TP_AMIN,
- TP_TAU_A, TP_TAU_D, TP_LMIN, TP_SIZE) = range(17)
+ TP_TAU_A, TP_TAU_D, TP_LMIN, TP_ETOE, TP_KLIN, TP_IPDEN, TP_KPE_E0, TP_IKACT, TP_FTH, TP_WTH, TP_STH, TP_ILTS,
+ TP_ILOPT, TP_SIZE) = range(27)
 #: Rows of the fibre state (shape ``(FB_SIZE, nu)``): fibre tension (N), fibre length (m), fibre velocity (m/s)
 #: -- the observation's order --, the previous step's fibre length (m), tendon force (N), pennation cosine,
 #: the activation the next step will have.
-FB_FORCE, FB_LENGTH, FB_VELOCITY, FB_PREV, FB_TENDON, FB_COS, FB_ACT_NEXT, FB_SIZE = range(8)
+#: Then the musculotendon stiffness parts at the solution (N/m; :func:`_residual`): tendon ``k_T``, fibre active
+#: ``k_fa``, passive ``k_fp`` and velocity ``c_f``.
+FB_FORCE, FB_LENGTH, FB_VELOCITY, FB_PREV, FB_TENDON, FB_COS, FB_ACT_NEXT, FB_KT, FB_KFA, FB_KFP, FB_CF, FB_SIZE = \
+    range(12)
 
 K_TOE, F_TOE = 3.0, 0.33
 #: OpenSim's exact toe strain over FmaxTendonStrain: ``99 exp(3) / (166 exp(3) - 67)`` (the paper's 0.609).
@@ -145,13 +153,14 @@ def activation_step(a: float, u: float, h: float, tau_a: float, tau_d: float,
         x0 = u - a
         p = 0.5 + 1.5 * u
         s = h / (tau_a * (0.5 + 1.5 * a))
-        for _ in range(30):
+        for _ in range(30):  # Halley's iteration (cubic; G'' = 1.5 tau_a x0 exp(-s) comes with the same exp)
             e = math.exp(-s)
             g = tau_a * (p * s - 1.5 * x0 * (1.0 - e)) - h
             dg = tau_a * (p - 1.5 * x0 * e)
-            ds = g / dg
+            d2g = 1.5 * tau_a * x0 * e
+            ds = 2.0 * g * dg / (2.0 * dg * dg - g * d2g)
             s -= ds
-            if abs(ds) < 1e-13 * max(1.0, s):
+            if abs(ds) < 1e-10 * max(1.0, s):
                 break
         a_new = u - x0 * math.exp(-s)
     elif u < a:
@@ -167,50 +176,84 @@ def activation_step(a: float, u: float, h: float, tau_a: float, tau_d: float,
 
 @njit(cache=True, nogil=True)
 def _residual(l: float, lmt: float, a: float, lprev: float, inv_hv: float,
-              p: FloatArray) -> tuple[float, float, float, float, float, float, float]:  # pragma: no cover
+              p: FloatArray) -> tuple[float, float, float, float, float, float, float, float]:  # pragma: no cover
     """Equilibrium residual at fibre length ``l`` (m). ``inv_hv``: ``1 / (h (0.25 + 0.75 a) v_max)`` (s/m;
-    0 for the static equilibrium). Returns ``(g, dg/dl, F_T, k_T, cos, k_f, c_f)``: ``g = F_T - F_M cos``
-    (N), the tendon force (N) and stiffness ``dF_T/dl_T`` (N/m), the pennation cosine, and the fibre's
-    along-tendon stiffness split into its elastic part ``k_f`` (N/m, the active one clipped at 0) and its
-    velocity part ``c_f`` (N/m: ``h`` times its damping)."""
-    F0, lopt, lts, hgt = p[TP_F0], p[TP_LOPT], p[TP_LTS], p[TP_HEIGHT]
+    0 for the static equilibrium). Returns ``(g, dg/dl, F_T, k_T, cos, k_fa, k_fp, c_f)``: ``g = F_T - F_M
+    cos`` (N), the tendon force (N) and stiffness ``dF_T/dl_T`` (N/m), the pennation cosine, and the fibre's
+    along-tendon stiffness (N/m) split into its active elastic part ``k_fa`` (clipped at 0), its passive and
+    geometric part ``k_fp`` and its velocity part ``c_f`` (``h`` times its damping)."""
+    F0, hgt, ilopt = p[TP_F0], p[TP_HEIGHT], p[TP_ILOPT]
     x = math.sqrt(max(l * l - hgt * hgt, 0.0))
-    cos = x / l
-    fse, dfse = tendon_force((lmt - x) / lts - 1.0, p[TP_E0T])
+    il = 1.0 / l
+    cos = x * il
+    # tendon (tendon_force, with the constants of this muscle)
+    e = (lmt - x) * p[TP_ILTS] - 1.0
+    e_toe = p[TP_ETOE]
+    if e > e_toe:
+        fse, dfse = p[TP_KLIN] * (e - e_toe) + F_TOE, p[TP_KLIN]
+    elif e > 0.0:
+        ex = math.exp(K_TOE * e / e_toe)
+        fse, dfse = _TOE_SCALE * (ex - 1.0), _TOE_SCALE * K_TOE / e_toe * ex
+    else:
+        fse, dfse = 0.0, 0.0
     FT = F0 * fse
-    kT = F0 * dfse / lts
-    lN = l / lopt
-    fal, dfal = active_force_length(lN, p[TP_KACT])
-    fpe, dfpe = passive_force_length(lN, p[TP_E0M], p[TP_KPE])
+    kT = F0 * dfse * p[TP_ILTS]
+    lN = l * ilopt
+    y = lN - 1.0
+    fal = math.exp(-y * y * p[TP_IKACT])
+    dfal = -2.0 * y * p[TP_IKACT] * fal
+    if lN > 1.0:
+        ex = math.exp(p[TP_KPE_E0] * y)
+        fpe, dfpe = (ex - 1.0) * p[TP_IPDEN], p[TP_KPE_E0] * ex * p[TP_IPDEN]
+    else:
+        fpe, dfpe = 0.0, 0.0
     if inv_hv > 0.0:
-        fv, dfv = force_velocity((l - lprev) * inv_hv, p[TP_AF], p[TP_FLEN], p[TP_THRESH])
+        w = (l - lprev) * inv_hv
+        af = p[TP_AF]
+        if w <= -1.0:
+            sl = af / (1.0 + af)
+            fv, dfv = sl * (w + 1.0), sl
+        elif w <= 0.0:
+            dd = 1.0 - w / af
+            fv, dfv = (1.0 + w) / dd, (1.0 + 1.0 / af) / (dd * dd)
+        elif w < p[TP_WTH]:
+            flen = p[TP_FLEN]
+            k = 2.0 + 2.0 / af
+            c = w * k
+            dd = 1.0 / (flen - 1.0 + c)
+            fv, dfv = (c * flen + flen - 1.0) * dd, k * (flen - 1.0) * (flen - 1.0) * dd * dd
+        else:
+            fv, dfv = p[TP_FTH] + p[TP_STH] * (w - p[TP_WTH]), p[TP_STH]
     else:
         fv, dfv = 1.0, 0.0
     FM = F0 * (a * fal * fv + fpe)
-    dcos = hgt * hgt / (max(x, 1e-12) * l * l)  # d cos / d l
-    k_el = F0 * (a * dfal * fv + dfpe) / lopt    # dF_M/dl without the velocity term
+    ix = 1.0 / max(x, 1e-12)
+    dcos = hgt * hgt * ix * il * il               # d cos / d l
+    k_el = F0 * (a * dfal * fv + dfpe) * ilopt    # dF_M/dl without the velocity term
     k_vel = F0 * a * fal * dfv * inv_hv          # the velocity term's dF_M/dl
     dFMc = (k_el + k_vel) * cos + FM * dcos
-    dx = l / max(x, 1e-12)                        # d x / d l = 1 / cos
+    dx = l * ix                                   # d x / d l = 1 / cos
     g = FT - FM * cos
     dg = -kT * dx - dFMc
     # along the tendon (per unit x): multiply the per-l derivatives by dl/dx = cos
-    k_f = (max(F0 * a * dfal * fv, 0.0) / lopt + F0 * dfpe / lopt) * cos * cos + FM * dcos * cos
+    k_fa = max(F0 * a * dfal * fv, 0.0) * ilopt * cos * cos
+    k_fp = F0 * dfpe * ilopt * cos * cos + FM * dcos * cos
     c_f = k_vel * cos * cos
-    return g, dg, FT, kT, cos, k_f, c_f
+    return g, dg, FT, kT, cos, k_fa, k_fp, c_f
 
 
 @njit(cache=True, nogil=True)
 def solve_fiber(lmt: float, a: float, lprev: float, h: float, p: FloatArray,
-                guess: float) -> tuple[float, float, float, float, float, float]:  # pragma: no cover (compiled)
+                guess: float) -> tuple[float, float, float, float, float, float, float]:  # pragma: no cover
     """Fibre length at musculotendon length ``lmt`` (m) and activation ``a``: the backward-Euler step from
     ``lprev`` over ``h`` s, or the static equilibrium when ``h <= 0``. ``guess``: a starting fibre length (m).
 
-    Newton's method from ``guess`` (one or two iterations from the last step's fibre), falling back to a
-    bracketed Newton-bisection when it does not converge in a few iterations. Converged when the force residual
-    is below ``1e-9 F0``.
+    Newton's method from ``guess`` (two or three evaluations from the last step's fibre velocity), falling back
+    to a bracketed Newton-bisection when it does not converge in five. Converged when the next Newton step is
+    below ``1e-6 l_opt`` (``1e-12 l_opt`` for the static equilibrium) or the residual below ``1e-9 F0``; that
+    last step is taken, with the tendon force to first order (the residual is then second order in it).
 
-    Returns ``(l_M, F_T, k_T, cos, k_f, c_f)`` (see :func:`_residual`; at the solution). A slack path (shorter
+    Returns ``(l_M, F_T, k_T, cos, k_fa, k_fp, c_f)`` (see :func:`_residual`; at the solution). A slack path (shorter
     than the tendon's slack length plus the shortest fibre) gives the shortest fibre and no force.
     """
     lmin, hgt, lts = p[TP_LMIN], p[TP_HEIGHT], p[TP_LTS]
@@ -218,16 +261,19 @@ def solve_fiber(lmt: float, a: float, lprev: float, h: float, p: FloatArray,
     xmin = math.sqrt(max(lmin * lmin - hgt * hgt, 0.0))
     tol = 1e-9 * p[TP_F0]
     if lmt - lts <= xmin:
-        g, dg, FT, kT, cos, k_f, c_f = _residual(lmin, lmt, a, lprev, inv_hv, p)
-        return lmin, 0.0, 0.0, cos, k_f, c_f
+        g, dg, FT, kT, cos, k_fa, k_fp, c_f = _residual(lmin, lmt, a, lprev, inv_hv, p)
+        return lmin, 0.0, 0.0, cos, k_fa, k_fp, c_f
     l = max(guess, lmin)
-    for _ in range(6):
-        g, dg, FT, kT, cos, k_f, c_f = _residual(l, lmt, a, lprev, inv_hv, p)
-        if abs(g) <= tol:
-            return l, FT, kT, cos, k_f, c_f
+    tol_l = (1e-6 if h > 0.0 else 1e-12) * p[TP_LOPT]  # a reset's static solve: to round-off
+    for _ in range(5):
+        g, dg, FT, kT, cos, k_fa, k_fp, c_f = _residual(l, lmt, a, lprev, inv_hv, p)
         if dg >= 0.0:
             break
-        l = l - g / dg
+        step = -g / dg
+        if abs(step) <= tol_l or abs(g) <= tol:
+            # the last Newton step taken to first order: the tendon force at l + step (dx/dl = 1 / cos)
+            return l + step, FT - kT * step / cos, kT, cos, k_fa, k_fp, c_f
+        l += step
         if l <= lmin:
             break
     return _solve_bracketed(lmt, a, lprev, inv_hv, p, guess, tol)
@@ -235,25 +281,25 @@ def solve_fiber(lmt: float, a: float, lprev: float, h: float, p: FloatArray,
 
 @njit(cache=True, nogil=True)
 def _solve_bracketed(lmt: float, a: float, lprev: float, inv_hv: float, p: FloatArray, guess: float,
-                     tol: float) -> tuple[float, float, float, float, float, float]:  # pragma: no cover (compiled)
+                     tol: float) -> tuple[float, float, float, float, float, float, float]:  # pragma: no cover
     """:func:`solve_fiber`'s safeguarded fallback: Newton steps inside a bracket ``g(lo) > 0 > g(hi)``, bisection
     where a step would leave it."""
     lmin, hgt, lts, lopt = p[TP_LMIN], p[TP_HEIGHT], p[TP_LTS], p[TP_LOPT]
     lo = lmin
-    g, dg, FT, kT, cos, k_f, c_f = _residual(lo, lmt, a, lprev, inv_hv, p)
+    g, dg, FT, kT, cos, k_fa, k_fp, c_f = _residual(lo, lmt, a, lprev, inv_hv, p)
     if g <= 0.0:  # even the shortest fibre outpulls the tendon: the fibre rests at its shortest
-        return lo, FT, kT, cos, k_f, c_f
+        return lo, FT, kT, cos, k_fa, k_fp, c_f
     xs = lmt - lts
     hi = math.sqrt(xs * xs + hgt * hgt)  # tendon at its slack length
     for _ in range(60):
-        g, dg, FT, kT, cos, k_f, c_f = _residual(hi, lmt, a, lprev, inv_hv, p)
+        g, dg, FT, kT, cos, k_fa, k_fp, c_f = _residual(hi, lmt, a, lprev, inv_hv, p)
         if g < 0.0:
             break
         lo = hi
         hi += lopt  # a fibre shortening faster than v_max pushes (fv < 0): the root lies beyond
     l = min(max(guess, lo), hi)
     for _ in range(100):
-        g, dg, FT, kT, cos, k_f, c_f = _residual(l, lmt, a, lprev, inv_hv, p)
+        g, dg, FT, kT, cos, k_fa, k_fp, c_f = _residual(l, lmt, a, lprev, inv_hv, p)
         if abs(g) <= tol:
             break
         if g > 0.0:
@@ -266,7 +312,7 @@ def _solve_bracketed(lmt: float, a: float, lprev: float, inv_hv: float, p: Float
         if hi - lo < 1e-13 * lopt:
             break
         l = nxt
-    return l, FT, kT, cos, k_f, c_f
+    return l, FT, kT, cos, k_fa, k_fp, c_f
 
 
 #: Entries of :func:`prepare`'s ``tplan``: the flat offset of ``actuator_actrange`` in the model view.
@@ -315,31 +361,37 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
         mm[ar + 2 * i] = a_next
         mm[ar + 2 * i + 1] = a_next
         lmt = d[plan[P_LENGTH] + i]
-        if compensate == COMPENSATE_NEW:
-            l, FT, kT, cos, k_f, c_f = solve_fiber(lmt, a, 0.0, 0.0, p, fib[FB_LENGTH, i] if fib[FB_LENGTH, i] > 0
-                                                    else p[TP_LOPT])
+        if compensate == COMPENSATE_NEW:  # a reset: static equilibrium, then its stiffness over a step
+            guess = fib[FB_LENGTH, i] if fib[FB_LENGTH, i] > 0 else p[TP_LOPT]
+            l = solve_fiber(lmt, a, 0.0, 0.0, p, guess)[0]
+            _, _, FT, kT, cos, k_fa, k_fp, c_f = _residual(l, lmt, a, l, 1.0 / (h * (0.25 + 0.75 * a) * p[TP_VMAX]), p)
             fib[FB_PREV, i] = l
             vel = 0.0
-        else:
-            if compensate == COMPENSATE_CURRENT:
-                fib[FB_PREV, i] = fib[FB_LENGTH, i]
-            lprev = fib[FB_PREV, i]
-            l, FT, kT, cos, k_f, c_f = solve_fiber(lmt, a, lprev, h, p, lprev)
+        elif compensate == COMPENSATE_CURRENT:  # a new time: backward Euler from the last fibre length
+            lprev = fib[FB_LENGTH, i]
+            guess = 2.0 * lprev - fib[FB_PREV, i]  # the last step's fibre velocity, held
+            fib[FB_PREV, i] = lprev
+            l, FT, kT, cos, k_fa, k_fp, c_f = solve_fiber(lmt, a, lprev, h, p, guess)
             vel = (l - lprev) / h
+        else:  # the same time again (ctrl changed): the fibre state stands, only the bounds change
+            l, FT, cos, vel = fib[FB_LENGTH, i], fib[FB_TENDON, i], fib[FB_COS, i], fib[FB_VELOCITY, i]
+            kT, k_fa, k_fp, c_f = fib[FB_KT, i], fib[FB_KFA, i], fib[FB_KFP, i], fib[FB_CF, i]
         fib[FB_LENGTH, i] = l
         fib[FB_VELOCITY, i] = vel
         fib[FB_TENDON, i] = FT
         fib[FB_COS, i] = cos
         fib[FB_FORCE, i] = FT / max(cos, 1e-6)
         fib[FB_ACT_NEXT, i] = a_next
+        fib[FB_KT, i], fib[FB_KFA, i], fib[FB_KFP, i], fib[FB_CF, i] = kT, k_fa, k_fp, c_f
         if compensate != COMPENSATE_NONE:
             mm[plan[P_GAIN] + stride * i] = 0.0
             mm[plan[P_BIAS] + stride * i] = -FT
-        # the bounds at the larger of this and the next activation (the active parts scale with it)
+        # the bounds at the larger of this and the next activation: the active parts scale with it (the
+        # velocity part also through the activation's velocity scale 0.25 + 0.75 a)
         ab = max(a, a_next)
-        if ab > a or compensate == COMPENSATE_NEW:  # (a reset solved statically: its c_f is 0)
-            _, _, _, kT, _, k_f, c_f = _residual(l, lmt, ab, fib[FB_PREV, i],
-                                                 1.0 / (h * (0.25 + 0.75 * ab) * p[TP_VMAX]), p)
+        sa = ab / a
+        k_f = k_fp + sa * k_fa
+        c_f = c_f * sa * (0.25 + 0.75 * a) / (0.25 + 0.75 * ab)
         kf_total = k_f + c_f
         r = kT / (kT + kf_total) if kT + kf_total > 0.0 else 0.0
         accumulate_bounds(d, di, plan, state, i, r * c_f / h, r * k_f)
@@ -385,4 +437,17 @@ def thelen_parameters(model: object) -> FloatArray:
         out[i, TP_TAU_A] = t["activation_time_constant"]
         out[i, TP_TAU_D] = t["deactivation_time_constant"]
         out[i, TP_LMIN] = max(height / np.sin(t["maximum_pennation_angle"]), 0.01 * lopt)
+        e0, af, flen = t["FmaxTendonStrain"], t["Af"], t["Flen"]
+        out[i, TP_ETOE] = E_TOE_FACTOR * e0
+        out[i, TP_KLIN] = 0.67 / (e0 - E_TOE_FACTOR * e0)
+        out[i, TP_IPDEN] = 1.0 / (np.exp(t["KshapePassive"]) - 1.0)
+        out[i, TP_KPE_E0] = t["KshapePassive"] / t["FmaxMuscleStrain"]
+        out[i, TP_IKACT] = 1.0 / t["KshapeActive"]
+        fth = t["fv_linear_extrap_threshold"] * flen
+        c_th = (flen - 1.0) * (fth - 1.0) / (flen - fth)
+        out[i, TP_FTH] = fth
+        out[i, TP_WTH] = c_th / (2.0 + 2.0 / af)
+        out[i, TP_STH] = (2.0 + 2.0 / af) * (flen - 1.0) ** 2 / (flen - 1.0 + c_th) ** 2
+        out[i, TP_ILTS] = 1.0 / mp.tendon_slack_length[i]
+        out[i, TP_ILOPT] = 1.0 / lopt
     return out

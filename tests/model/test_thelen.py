@@ -133,12 +133,12 @@ def test_fibre_solve_satisfies_the_equilibrium(stepped):
             lmt = p[T.TP_LTS] + p[T.TP_LOPT] * rng.uniform(0.7, 1.4)
             a = rng.uniform(0.01, 1.0)
             l_static = T.solve_fiber(lmt, a, 0.0, 0.0, p, p[T.TP_LOPT])[0]
-            assert _independent_residual(l_static, lmt, a, 0.0, 0.0, p) == pytest.approx(0.0, abs=1e-6 * p[T.TP_F0])
+            assert _independent_residual(l_static, lmt, a, 0.0, 0.0, p) == pytest.approx(0.0, abs=1e-4 * p[T.TP_F0])
             lprev = l_static * rng.uniform(0.97, 1.03)
             l, ft = T.solve_fiber(lmt, a, lprev, 0.005, p, lprev)[:2]
             w = (l - lprev) / 0.005 / ((0.25 + 0.75 * a) * p[T.TP_VMAX])
             if -1 < w < 0.18:  # where thelen_fv is Thelen's own curve (no extrapolation)
-                assert _independent_residual(l, lmt, a, lprev, 0.005, p) == pytest.approx(0.0, abs=1e-6 * p[T.TP_F0])
+                assert _independent_residual(l, lmt, a, lprev, 0.005, p) == pytest.approx(0.0, abs=1e-4 * p[T.TP_F0])
 
 
 def test_backward_euler_settles_on_the_static_equilibrium(stepped):
@@ -149,7 +149,7 @@ def test_backward_euler_settles_on_the_static_equilibrium(stepped):
     l = 1.3 * p[T.TP_LOPT]
     for _ in range(400):
         l, f = T.solve_fiber(lmt, 1.0, l, 0.005, p, l)[:2]
-    assert l == pytest.approx(l_static, rel=1e-6) and f == pytest.approx(f_static, rel=1e-6)
+    assert l == pytest.approx(l_static, rel=1e-5) and f == pytest.approx(f_static, rel=1e-5)
 
 
 def test_slack_path_gives_no_force(stepped):
