@@ -14,6 +14,7 @@ its cost (:func:`episode_cost`) is
                                                     each foot) against the reference's mean cycle (deg;
                                                     60 deg with fewer than 2 strikes)
     + stance_weight |stance_fraction - 0.6|         mean over feet (0.6 with fewer than 2 strikes)
+    + drift_weight max_t |z(t) - z(0)|              lateral pelvis excursion (m; 3-D)
 
 and the candidate's cost is the mean over its starts. CMA-ES (``cma``, bounds from the parameter table) asks a
 population, the population is evaluated in parallel (a process pool of ``workers``, or Ray with
@@ -107,6 +108,8 @@ class OptimizeConfig:
         "help": "cost per deg of hip / knee / ankle gait-cycle RMSE against the reference (0: off)"})
     stance_weight: float = field(default=0.0, metadata={
         "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
+    drift_weight: float = field(default=0.0, metadata={
+        "help": "cost per m of the largest lateral pelvis excursion from the start (3-D; 0: off)"})
     workers: int = field(default=2, metadata={"help": "worker processes (1: evaluate in this process)"})
     ray_address: str | None = field(default=None, metadata={
         "help": "evaluate on a Ray cluster at this address ('auto', 'ray://host:10001'); needs the ray extra"})
@@ -126,7 +129,7 @@ class OptimizeConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
-                     "gait_weight", "stance_weight"):
+                     "gait_weight", "stance_weight", "drift_weight"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -184,6 +187,7 @@ class EpisodeRecord:
         effort: sum over muscles of activation^2 (1). grf_r, grf_l: vertical ground reaction (N).
         unstable: the physics blew up (counts as a fall).
         joints: ``{"knee_angle_r": (n,) rad, ...}`` hip flexion, knee and ankle angles of both legs.
+        z: lateral pelvis position (m, ground frame, rightward), steps 0..n (empty: not recorded).
     """
 
     dt: float
@@ -196,6 +200,7 @@ class EpisodeRecord:
     grf_l: FloatArray
     unstable: bool = False
     joints: dict[str, FloatArray] = field(default_factory=dict)
+    z: FloatArray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def duration(self) -> float:
@@ -216,6 +221,7 @@ class EpisodeResult:
     cost: float
     gait_rmse: float = float("nan")
     stance_fraction: float = float("nan")
+    drift: float = 0.0
 
 
 def step_symmetry(rec: EpisodeRecord) -> float:
@@ -271,6 +277,8 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     survived = min(t / rec.horizon_s, 1.0) if not (rec.fell or rec.unstable) else min(t / rec.horizon_s, 1.0 - 1e-9)
     cost = (cfg.fall_weight * (1.0 - survived) + cfg.speed_weight * abs(speed - cfg.speed) + cfg.effort_weight * effort
             + cfg.symmetry_weight * (1.0 if math.isnan(sym) else sym) + cfg.lean_weight * lean)
+    drift = float(np.max(np.abs(rec.z - rec.z[0]))) if len(rec.z) else 0.0
+    cost += cfg.drift_weight * drift
     g_rmse, sf = float("nan"), float("nan")
     if cfg.gait_weight > 0 or cfg.stance_weight > 0:
         if cfg.gait_weight > 0 and reference is None:
@@ -279,7 +287,8 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         cost += cfg.stance_weight * abs(sf - TARGET_STANCE)
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
-    return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf)
+    return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
+                         drift)
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}
@@ -323,10 +332,11 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     obs, _ = env.reset(seed=0, options={"phase": phase})
     ctrl.reset(env)
     p = u.physics
-    ix = p.coordinates.index("pelvis_tx")
+    ix, iz = p.coordinates.index("pelvis_tx"), p.coordinates.index("pelvis_tz")
     act, torso = L["muscle_activation"].slice, L.index("body_pos_rot", "torso.z")
     fr, fl = L.index("foot_r_force", "y"), L.index("foot_l_force", "y")
-    x, lean, eff, gr, gl = [p.coordinate_values()[ix]], [], [], [], []
+    q0 = p.coordinate_values()
+    x, z, lean, eff, gr, gl = [q0[ix]], [q0[iz]], [], [], [], []
     jnames = [f"{j}_{s}" for j in GAIT_JOINTS for s in "rl"]
     jidx = [L.index("joint_pos", n) for n in jnames]
     joints: list[NDArray[np.float32]] = []
@@ -336,7 +346,9 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
         unstable = bool(info.get("sim_unstable", False))
         if unstable:
             break
-        x.append(p.coordinate_values()[ix])
+        q = p.coordinate_values()
+        x.append(q[ix])
+        z.append(q[iz])
         a = obs[act].astype(np.float64)
         eff.append(float(a @ a))
         lean.append(-float(obs[torso]))
@@ -346,7 +358,7 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     jarr = np.asarray(joints, dtype=np.float64).reshape(-1, len(jnames))
     return EpisodeRecord(float(u.dt), steps * float(u.dt), bool(terminated), np.asarray(x), np.asarray(lean),
                          np.asarray(eff), np.asarray(gr), np.asarray(gl), unstable,
-                         {n: jarr[:, k] for k, n in enumerate(jnames)})
+                         {n: jarr[:, k] for k, n in enumerate(jnames)}, np.asarray(z))
 
 
 def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig) -> list[EpisodeResult]:
@@ -460,6 +472,16 @@ def _new_state(cfg: OptimizeConfig) -> RunState:
     return RunState(es=es, rng_state=np.random.get_state())
 
 
+def _thaw(blob: bytes) -> RunState:
+    """A :class:`RunState` from its pickle, with numpy's global RNG restored to its saved state."""
+    st: RunState = pickle.loads(blob)
+    # CMA-ES samples from numpy's global RNG; pickling its bound ``randn`` made a private copy: point it back at
+    # the global one and restore that one's state
+    st.es.opts["randn"] = np.random.randn
+    np.random.set_state(st.rng_state)
+    return st
+
+
 def _check_resume(cfg: OptimizeConfig, run_dir: Path) -> None:
     saved = read_json_object(run_dir / CONFIG_FILE)
     now = cfg.to_dict()
@@ -530,12 +552,7 @@ def optimize(cfg: OptimizeConfig, run_dir: str | os.PathLike[str], *, command: s
     state_path = run / STATE_FILE
     if state_path.is_file():
         _check_resume(cfg, run)
-        with open(state_path, "rb") as f:
-            st: RunState = pickle.load(f)
-        # CMA-ES samples from numpy's global RNG; pickling its bound ``randn`` made a private copy: point it back
-        # at the global one and restore that one's state, so a resumed run continues exactly
-        st.es.opts["randn"] = np.random.randn
-        np.random.set_state(st.rng_state)
+        st = _thaw(state_path.read_bytes())
     else:
         if (run / CONFIG_FILE).exists():
             _check_resume(cfg, run)
@@ -572,7 +589,12 @@ def optimize(cfg: OptimizeConfig, run_dir: str | os.PathLike[str], *, command: s
                        "gen_median_cost": float(np.median(costs)), "sigma": float(st.es.sigma)}
                 st.log.append(row)
                 st.rng_state = np.random.get_state()
-                atomic_write_bytes(state_path, pickle.dumps(st))
+                blob = pickle.dumps(st)
+                atomic_write_bytes(state_path, blob)
+                # go on from the checkpoint itself, exactly as a resumed run would (a CMA-ES object restored
+                # from a pickle does not sample quite like the live one: it then injects its pending
+                # two-point step-size directions)
+                st = _thaw(blob)
                 _write_log(run / LOG_FILE, st.log)
                 _best_params(cfg, st, command).save(run / BEST_FILE)
                 if st.generation % 10 == 0:

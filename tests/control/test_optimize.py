@@ -53,6 +53,13 @@ def test_cost_terms_by_hand():
     rec = record(n=50)
     r = episode_cost(EpisodeRecord(rec.dt, 4.0, True, rec.x, rec.lean, rec.effort, np.zeros(50), np.zeros(50)), cfg)
     assert math.isnan(r.symmetry) and r.cost == pytest.approx(100 * (1 - 0.5 / 4) + 20 * 0.25 + 0.4 + 10.0)
+    # lateral drift: the largest excursion from the start, m
+    base = record()
+    z = 0.3 * np.sin(np.linspace(0, 3 * np.pi, len(base.x)))
+    rec = EpisodeRecord(base.dt, base.horizon_s, False, base.x, base.lean, base.effort, base.grf_r, base.grf_l,
+                        False, base.joints, z)
+    r = episode_cost(rec, OptimizeConfig(**{**cfg.to_dict(), "drift_weight": 10.0}))
+    assert r.drift == pytest.approx(0.3, abs=1e-3) and r.cost == pytest.approx(20 * 0.25 + 0.4 + 10 * r.drift)
 
 
 def test_gait_terms_against_a_flat_reference():
