@@ -9,7 +9,10 @@ Prints, from the OpenSim tables in ``tests/data/`` (``tests/data/make_opensim_re
   isometric force (target <= 3 %);
 - the same muscle model at OpenSim's own musculotendon lengths (the muscle model alone, geometry aside);
 - the excitation step response (coordinates locked): activation RMSE (target <= 0.01), time to 50 % on and off
-  against OpenSim's (target within 0.5 ms), tendon-force RMSE.
+  against OpenSim's (target within 0.5 ms), tendon-force RMSE;
+- the geometry: length and moment-arm RMSE of every muscle-coordinate pair over each coordinate's full range of
+  motion (hip flexion -30..90, knee -120..10, ankle -40..20, hip adduction -30..20 deg) and of the bi-articular
+  muscles on two-coordinate grids (target <= 3 mm).
 
     python benchmarks/check_muscles.py
 """
@@ -22,7 +25,15 @@ import numpy as np
 
 from musclewalk.model import thelen as T
 from musclewalk.model.assets import load_model
-from musclewalk.model.fidelity import WALKING_RANGE_DEG, isometric_points, read_isometric, step_response, summarise
+from musclewalk.model.fidelity import (
+    WALKING_RANGE_DEG,
+    isometric_points,
+    moment_arms_1d,
+    moment_arms_2d,
+    read_isometric,
+    step_response,
+    summarise,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 
@@ -62,6 +73,28 @@ def main() -> None:
         force = 100 * r.force_rmse / r.max_isometric_force
         print(f"| {r.muscle} | {r.activation_rmse:.5f} | {1e3 * r.t50_on:.2f} / {1e3 * r.t50_on_opensim:.2f} | "
               f"{1e3 * r.t50_off:.2f} / {1e3 * r.t50_off_opensim:.2f} | {force:.2f} |")
+    geometry()
+
+
+FULL_RANGE_DEG = {"hip_flexion": (-30.0, 90.0), "knee_angle": (-120.0, 10.0), "ankle_angle": (-40.0, 20.0),
+                  "hip_adduction": (-30.0, 20.0)}
+
+
+def geometry() -> None:
+    m = load_model()
+    one = moment_arms_1d(m, DATA / "gait14dof22musc_mtu_curves.csv", FULL_RANGE_DEG)
+    print(f"\nGeometry, full range of motion: {len(one)} muscle-coordinate pairs; worst length RMSE "
+          f"{1e3 * max(g.length_rmse for g in one):.2f} mm, worst moment-arm RMSE "
+          f"{1e3 * max(g.moment_arm_rmse[0] for g in one):.2f} mm; over 3 mm:")
+    for g in sorted(one, key=lambda g: -max(g.length_rmse, g.moment_arm_rmse[0])):
+        if max(g.length_rmse, g.moment_arm_rmse[0]) > 3e-3:
+            print(f"  {g.muscle} / {g.coordinates[0]}: length {1e3 * g.length_rmse:.2f} mm, moment arm "
+                  f"{1e3 * g.moment_arm_rmse[0]:.2f} mm")
+    print("\n| bi-articular muscle | grid | poses | length RMSE (mm) | moment-arm RMSE (mm), each coordinate |")
+    print("|---|---|---|---|---|")
+    for g in moment_arms_2d(m, DATA / "gait14dof22musc_moment_arms_2d.csv"):
+        arms = " / ".join(f"{1e3 * a:.2f}" for a in g.moment_arm_rmse)
+        print(f"| {g.muscle} | {' x '.join(g.coordinates)} | {g.n} | {1e3 * g.length_rmse:.2f} | {arms} |")
 
 
 if __name__ == "__main__":

@@ -192,3 +192,58 @@ def step_response(model: mujoco.MjModel, path: str | Path, h: float | None = Non
             float(p[T.TP_F0]), _crossing(t[on], acts[on], mid_on, True), _crossing(tr[on_r], ar[on_r], mid_on, True),
             _crossing(t[~on], acts[~on], mid_off, False) - off, _crossing(tr[~on_r], ar[~on_r], mid_off, False) - off))
     return out
+
+
+@dataclass(frozen=True)
+class GeometryError:
+    """RMSE (m) of a muscle's musculotendon length and moment arm(s) against OpenSim's over a grid."""
+
+    muscle: str
+    coordinates: tuple[str, ...]
+    n: int
+    length_rmse: float
+    moment_arm_rmse: tuple[float, ...]
+
+
+def moment_arms_2d(model: mujoco.MjModel, path: str | Path) -> list[GeometryError]:
+    """Bi-articular muscles on OpenSim's two-coordinate grids (``gait14dof22musc_moment_arms_2d.csv``): length
+    and both moment arms against OpenSim's, the other coordinates at 0. ``model`` is not converted."""
+    data = mujoco.MjData(model)
+    errs: dict[tuple[str, str, str], list[tuple[float, float, float]]] = defaultdict(list)
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            ca, cb = r["coordinate_a"], r["coordinate_b"]
+            mujoco.mj_resetData(model, data)
+            set_coordinates(model, data, {ca: float(r["value_a_rad"]), cb: float(r["value_b_rad"])})
+            length, arm_a = mtu_length_and_moment_arm(model, data, r["muscle"], ca)
+            _, arm_b = mtu_length_and_moment_arm(model, data, r["muscle"], cb)
+            errs[(r["muscle"], ca, cb)].append((length - float(r["mtu_length_m"]), arm_a - float(r["moment_arm_a_m"]),
+                                               arm_b - float(r["moment_arm_b_m"])))
+    out = []
+    for (mus, ca, cb), e in errs.items():
+        rms = np.sqrt(np.mean(np.square(e), axis=0))
+        out.append(GeometryError(mus, (ca, cb), len(e), float(rms[0]), (float(rms[1]), float(rms[2]))))
+    return out
+
+
+def moment_arms_1d(model: mujoco.MjModel, path: str | Path,
+                   ranges_deg: dict[str, tuple[float, float]]) -> list[GeometryError]:
+    """Every muscle-coordinate pair of OpenSim's one-coordinate sweeps (``gait14dof22musc_mtu_curves.csv``)
+    within ``ranges_deg`` (coordinate name without its side suffix -> (min, max) deg)."""
+    data = mujoco.MjData(model)
+    errs: dict[tuple[str, str], list[tuple[float, float]]] = defaultdict(list)
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            coord, q = r["coordinate"], float(r["coordinate_value_rad"])
+            lo, hi = ranges_deg[coord[:-2]]
+            if not np.radians(lo) - 1e-9 <= q <= np.radians(hi) + 1e-9:
+                continue
+            mujoco.mj_resetData(model, data)
+            set_coordinates(model, data, {coord: q})
+            length, arm = mtu_length_and_moment_arm(model, data, r["muscle"], coord)
+            errs[(r["muscle"], coord)].append((length - float(r["mtu_length_m"]), arm - float(r["moment_arm_m"])))
+    out = []
+    for (mus, coord), e in errs.items():
+        rms = np.sqrt(np.mean(np.square(e), axis=0))
+        out.append(GeometryError(mus, (coord,), len(e), float(rms[0]), (float(rms[1]),)))
+    return out

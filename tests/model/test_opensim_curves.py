@@ -75,3 +75,19 @@ def test_a_wrong_conditional_point_rule_is_caught():
     spec = build_spec(read_osim(MODELS["gait14dof22musc"][1]), BuildOptions(conditional_points="never"))
     table = rmse_table(spec.compile(), WALKING_DEG)
     assert max(b for _, b in table.values()) > 3e-3
+
+
+def test_biarticular_muscles_on_two_coordinate_grids(model3d):
+    """OpenSim 4.6 on hip x knee and knee x ankle grids (tests/data/gait14dof22musc_moment_arms_2d.csv). The
+    knee moment arms carry the fixed knee pivot's and the quadriceps' path-point error (3.0-4.3 mm RMSE over
+    -120..10 deg, the open part of the fidelity issue): bounded here so it cannot grow."""
+    from musclewalk.model.fidelity import moment_arms_2d
+
+    rows = {g.muscle: g for g in moment_arms_2d(model3d, DATA / "gait14dof22musc_moment_arms_2d.csv")}
+    assert set(rows) == {"hamstrings_r", "rect_fem_r", "gastroc_r"}
+    assert rows["hamstrings_r"].n == rows["rect_fem_r"].n == 13 * 14 and rows["gastroc_r"].n == 14 * 7
+    for g in rows.values():
+        assert g.length_rmse <= 2e-3
+    assert rows["hamstrings_r"].moment_arm_rmse[0] <= 1e-3 and rows["rect_fem_r"].moment_arm_rmse[0] <= 1e-3
+    assert max(rows["gastroc_r"].moment_arm_rmse) <= 3e-3
+    assert rows["hamstrings_r"].moment_arm_rmse[1] <= 3.5e-3 and rows["rect_fem_r"].moment_arm_rmse[1] <= 4.5e-3
