@@ -336,7 +336,7 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
        ``F_T``, applied explicitly as the affine actuator's ``bias0 = -F_T`` (``gain`` 0).
     3. The joint-space bounds: the musculotendon's stiffness over the coming step is the tendon's ``k_T`` in
        series with the fibre's ``k_f + c_f`` (elastic and velocity parts, at ``max(a, a_next)``), so with
-       ``r = k_T / (k_T + k_f + c_f)`` its damping is ``r c_f / h`` and its stiffness ``r k_f``, added to the
+       ``r = k_T / (k_T + k_f + c_f)`` its damping is ``r c_f h`` (N s/m) and its stiffness ``r k_f``, added to the
        joints as in the rigid case (``r = 1`` there).
 
     Args:
@@ -394,7 +394,7 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
         c_f = c_f * sa * (0.25 + 0.75 * a) / (0.25 + 0.75 * ab)
         kf_total = k_f + c_f
         r = kT / (kT + kf_total) if kT + kf_total > 0.0 else 0.0
-        accumulate_bounds(d, di, plan, state, i, r * c_f / h, r * k_f)
+        accumulate_bounds(d, di, plan, state, i, r * c_f * h, r * k_f)  # c_f (N/m) is the damping over h
     finish_bounds(d, mm, plan, state, compensate)
 
 

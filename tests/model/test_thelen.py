@@ -263,3 +263,62 @@ def test_old_models_are_refused_by_name():
     m = spec.compile()
     with pytest.raises(KeyError, match="opensim_thelen_abd_r"):
         ThelenStepper(m, mujoco.MjData(m))
+
+
+def test_joint_bounds_are_the_musculotendon_stiffness_over_a_step():
+    """The implicit joint terms equal, by finite differences of the fibre solve, the discrete-time stiffness of
+    each musculotendon over one step (tendon in series with the fibre's elasticity and its damping over h):
+    ``h D_j + h^2 K_j = h^2 sum_i (dF_T/dl_MT)_i m_ij^2`` (where no active stiffness is clipped)."""
+    from musclewalk.model import muscle_kernels as K
+
+    m = load_model()
+    d = mujoco.MjData(m)
+    st = ThelenStepper(m, d)
+    standing_state(m, d)
+    d.act[:] = 0.5
+    d.ctrl[:] = 0.5  # no activation change: the bound is the stiffness at this activation
+    st.forward()
+    st.step(3)
+    st.prepare()
+    h = m.opt.timestep
+    moment = np.zeros((m.nu, m.nv))
+    mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+    expected = np.zeros(m.nv)
+    checked = 0
+    for i in range(m.nu):
+        p = st.thelen[i]
+        kT, kfa, kfp, cf = (st.fiber[r, i] for r in (T.FB_KT, T.FB_KFA, T.FB_KFP, T.FB_CF))
+        ks = kT * (kfa + kfp + cf) / (kT + kfa + kfp + cf)  # the series stiffness the kernel applies
+        expected += ks * moment[i] ** 2
+        lmt, lprev, l = float(d.actuator_length[i]), float(st.fiber[T.FB_PREV, i]), float(st.fiber[T.FB_LENGTH, i])
+        if l / p[T.TP_LOPT] < 0.98:  # ascending limb: the active stiffness is not clipped
+            eps = 1e-7
+            ft = [T.solve_fiber(lmt + s_ * eps, 0.5, lprev, h, p, l)[1] for s_ in (1, -1)]
+            assert ks == pytest.approx((ft[0] - ft[1]) / (2 * eps), rel=0.02), m.actuator(i).name
+            checked += 1
+    assert checked >= 6
+    got = h * st.state[K.S_DAMPING] + h * h * st.state[K.S_STIFFNESS]
+    np.testing.assert_allclose(got, h * h * expected, rtol=1e-9, atol=1e-12)
+
+
+def test_passive_drop_collapses_as_opensims():
+    """Standing at activation 0.05 with no excitation, the model collapses as OpenSim 4.6's passive drop does
+    (assets/musculoskeletal/opensim_reference): pelvis at 1.0 s 0.375 m in OpenSim; v2 within 4 cm (v1's rigid
+    tendons hold it at 0.52 m). A stepper whose implicit damping were too large would freeze it up."""
+    import csv
+
+    from musclewalk.model.assets import PASSIVE_DROP_CSV
+    from musclewalk.model.simulate import constant_excitation
+
+    with open(PASSIVE_DROP_CSV) as f:
+        ref = {round(float(r["time"]), 2): float(r["pelvis_height_m"]) for r in csv.DictReader(f)}
+    m = load_model()
+    d = mujoco.MjData(m)
+    st = ThelenStepper(m, d)
+    standing_state(m, d)
+    d.act[:] = 0.05
+    st.forward()
+    log = simulate(m, d, constant_excitation(m.nu, 0.0), 1.0, stepper=st)
+    assert log.warnings == 0
+    assert log.pelvis_height[-1] == pytest.approx(ref[1.0], abs=0.04)
+    assert np.all(d.act >= 0.01) and np.allclose(d.act, 0.01, atol=1e-3)  # deactivated to the minimum
