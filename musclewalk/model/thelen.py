@@ -160,7 +160,7 @@ def activation_step(a: float, u: float, h: float, tau_a: float, tau_d: float,
             d2g = 1.5 * tau_a * x0 * e
             ds = 2.0 * g * dg / (2.0 * dg * dg - g * d2g)
             s -= ds
-            if abs(ds) < 1e-10 * max(1.0, s):
+            if abs(ds) < 1e-6 * max(1.0, s):  # cubic convergence: the next update would be ~1e-18
                 break
         a_new = u - x0 * math.exp(-s)
     elif u < a:
