@@ -16,7 +16,10 @@ its cost (:func:`episode_cost`) is
     + stance_weight |stance_fraction - 0.6|         mean over feet (0.6 with fewer than 2 strikes)
     + drift_weight max_t |z(t) - z(0)|              lateral pelvis excursion (m; 3-D)
 
-and the candidate's cost is the mean over its starts. CMA-ES (``cma``, bounds from the parameter table) asks a
+and the candidate's cost is the mean over its starts. With ``fall_survival_only`` a fallen episode costs only
+``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``: while nothing walks yet (3-D from a 2-D start) the
+gait-quality terms then cannot outweigh a longer survival, and every fall costs more than any walk whose
+quality terms stay under fall_weight / 5. CMA-ES (``cma``, bounds from the parameter table) asks a
 population, the population is evaluated in parallel (a process pool of ``workers``, or Ray with
 ``ray_address``), and after every generation the run folder gets, each written atomically (temporary file,
 then ``os.replace``):
@@ -110,6 +113,8 @@ class OptimizeConfig:
         "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
     drift_weight: float = field(default=0.0, metadata={
         "help": "cost per m of the largest lateral pelvis excursion from the start (3-D; 0: off)"})
+    fall_survival_only: bool = field(default=False, metadata={
+        "help": "a fallen episode costs fall_weight (1.2 - t/T) + the speed term only (no gait-quality terms)"})
     workers: int = field(default=2, metadata={"help": "worker processes (1: evaluate in this process)"})
     ray_address: str | None = field(default=None, metadata={
         "help": "evaluate on a Ray cluster at this address ('auto', 'ray://host:10001'); needs the ray extra"})
@@ -280,7 +285,10 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     drift = float(np.max(np.abs(rec.z - rec.z[0]))) if len(rec.z) else 0.0
     cost += cfg.drift_weight * drift
     g_rmse, sf = float("nan"), float("nan")
-    if cfg.gait_weight > 0 or cfg.stance_weight > 0:
+    fell = bool(rec.fell or rec.unstable)
+    if fell and cfg.fall_survival_only:
+        cost = cfg.fall_weight * (1.2 - survived) + cfg.speed_weight * abs(speed - cfg.speed)
+    elif cfg.gait_weight > 0 or cfg.stance_weight > 0:
         if cfg.gait_weight > 0 and reference is None:
             raise ValueError("gait_weight > 0 needs the reference gait cycles")
         g_rmse, sf = gait_terms(rec, reference if cfg.gait_weight > 0 else None)

@@ -60,6 +60,11 @@ def test_cost_terms_by_hand():
                         False, base.joints, z)
     r = episode_cost(rec, OptimizeConfig(**{**cfg.to_dict(), "drift_weight": 10.0}))
     assert r.drift == pytest.approx(0.3, abs=1e-3) and r.cost == pytest.approx(20 * 0.25 + 0.4 + 10 * r.drift)
+    # fall_survival_only: a fall pays survival and speed only, and more than fall_weight / 5
+    only = OptimizeConfig(**{**cfg.to_dict(), "fall_survival_only": True})
+    r = episode_cost(record(n=200, fell=True, lean=0.3), only)
+    assert r.cost == pytest.approx(100 * (1.2 - 0.5) + 20 * 0.25, rel=1e-6)
+    assert episode_cost(record(), only).cost == pytest.approx(20 * 0.25 + 0.2 * 2.0)  # a walk: unchanged
 
 
 def test_gait_terms_against_a_flat_reference():
