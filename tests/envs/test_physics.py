@@ -182,3 +182,29 @@ def test_relative_positions_subtract_the_pelvis(physics):
     same = np.ones(L.size, bool)
     same[p._rel[0]] = False
     np.testing.assert_array_equal(r[same], a[same])
+
+
+def test_v2_fibre_readouts_are_the_fibre_state():
+    """Walk3D-v2's fibre blocks are the elastic-tendon state (ThelenStepper.fiber), not the rigid-tendon values:
+    the tendon stretches, so the fibre is shorter than the rigid read-out where the muscle pulls hard."""
+    import gymnasium as gym
+
+    from musclewalk.model import thelen as T
+    from musclewalk.model.fiber import fiber_state
+
+    env = gym.make("musclewalk/Walk3D-v2", init="reference", init_activation=0.5)
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    L, st = u.observation_layout, u.physics.stepper
+    for _ in range(5):
+        obs, *_ = env.step(np.full(22, 0.8, np.float32))
+    f = st.fiber
+    np.testing.assert_allclose(obs[L["muscle_fiber_length"].slice], f[T.FB_LENGTH], rtol=1e-6)
+    np.testing.assert_allclose(obs[L["muscle_fiber_velocity"].slice], f[T.FB_VELOCITY], rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(obs[L["muscle_fiber_force"].slice], f[T.FB_FORCE], rtol=1e-5)
+    np.testing.assert_allclose(obs[L["muscle_activation"].slice], u.physics.data.act, rtol=1e-6)
+    d = u.physics.data
+    rigid_length = fiber_state(u.physics.muscle_parameters, d.actuator_length, d.actuator_velocity,
+                               -d.actuator_force)[0]
+    soleus = u.muscles.index("soleus_r")
+    assert f[T.FB_LENGTH, soleus] < rigid_length[soleus] - 1e-3  # its long tendon stretches by > 1 mm
