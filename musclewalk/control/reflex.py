@@ -232,10 +232,17 @@ class LegPhase:
     swing_hold_leg: bool = False
 
     @classmethod
-    def start(cls, contact: bool) -> LegPhase:
-        """Initial state: stance if the foot is loaded, else early swing."""
+    def start(cls, contact: bool, s: LegSensors | None = None, cmd: LegCommand | None = None) -> LegPhase:
+        """Initial state: stance if the foot is loaded; else the swing sub-phase the leg's posture shows (with
+        ``s`` and ``cmd``): leg already within ``alpha_delta`` of its target: late swing (stop leg); knee flexed
+        past ``knee_sw_tgt``: hold knee; otherwise (or without sensors) early swing, flex knee."""
         if contact:
             return cls(in_contact=True, stance=True, stance_stay=True)
+        if s is not None and cmd is not None:
+            if s.alpha < cmd.alpha_tgt + cmd.alpha_delta:
+                return cls(in_contact=False, swing=True, swing_stop_leg=True)
+            if s.phi_knee < cmd.knee_sw_tgt:
+                return cls(in_contact=False, swing=True, swing_hold_knee=True)
         return cls(in_contact=False, swing=True, swing_flex_knee=True)
 
     @property
@@ -367,7 +374,8 @@ class ReflexController:
 
     ``act(obs)`` maps one observation (shape ``(296,)``, the env's layout) to excitations (shape
     ``(n_muscles,)``, float32, actuator order, in [0.01, 1]). The state machine starts at the first ``act``
-    after :meth:`reset` from the feet's contact (a loaded foot in stance, the other in early swing); if neither
+    after :meth:`reset` from the feet's contact (a loaded foot in stance, the other in the swing sub-phase its
+    posture shows, :meth:`LegPhase.start`); if neither
     foot carries any load (no contact forces computed yet) both legs start in stance and the supraspinal layer
     picks the swing leg.
 
@@ -437,9 +445,10 @@ class ReflexController:
         legs = {s: rd.leg(obs, s) for s in SIDES}
         if not self.phases:
             unloaded = not (legs["r"].contact or legs["l"].contact)
-            self.phases = {s: LegPhase.start(unloaded or legs[s].contact) for s in SIDES}
             if unloaded:  # no ground forces computed yet: both feet count as loaded
                 legs = {s: replace(legs[s], contact=True, contact_contra=True) for s in SIDES}
+            cmd0 = leg_commands(self._p, body, legs)
+            self.phases = {s: LegPhase.start(legs[s].contact, legs[s], cmd0[s]) for s in SIDES}
         cmd = leg_commands(self._p, body, legs)
         for s in SIDES:
             self.phases[s] = update_phase(self.phases[s], legs[s], cmd[s])

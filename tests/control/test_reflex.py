@@ -223,3 +223,12 @@ def test_dimension_mismatch_is_refused(env2d):
         ReflexController(ReflexParams.nominal(3)).reset(env2d)
     with pytest.raises(RuntimeError, match="reset"):
         ReflexController(ReflexParams.nominal(2)).act(np.zeros(296))
+
+
+def test_start_phase_of_an_airborne_leg_follows_its_posture():
+    # leg behind, knee straight: early swing; knee flexed past knee_sw_tgt: hold knee; leg forward: late swing
+    assert LegPhase.start(False, leg(contact=False, alpha=90 * DEG, phi_knee=170 * DEG), CMD).name == "swing: flex knee"
+    assert LegPhase.start(False, leg(contact=False, alpha=90 * DEG, phi_knee=130 * DEG), CMD).name == "swing: hold knee"
+    late = LegPhase.start(False, leg(contact=False, alpha=72 * DEG, phi_knee=160 * DEG), CMD)
+    assert late.name == "swing: stop leg" and not late.swing_flex_knee
+    assert LegPhase.start(False).name == "swing: flex knee" and LegPhase.start(True).name == "stance"
