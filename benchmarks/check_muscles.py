@@ -34,6 +34,7 @@ from musclewalk.model.fidelity import (
     step_response,
     summarise,
 )
+from musclewalk.model.paths import KneePaths
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 
@@ -73,17 +74,20 @@ def main() -> None:
         force = 100 * r.force_rmse / r.max_isometric_force
         print(f"| {r.muscle} | {r.activation_rmse:.5f} | {1e3 * r.t50_on:.2f} / {1e3 * r.t50_on_opensim:.2f} | "
               f"{1e3 * r.t50_off:.2f} / {1e3 * r.t50_off_opensim:.2f} | {force:.2f} |")
-    geometry()
+    geometry(True)
+    geometry(False)
 
 
 FULL_RANGE_DEG = {"hip_flexion": (-30.0, 90.0), "knee_angle": (-120.0, 10.0), "ankle_angle": (-40.0, 20.0),
                   "hip_adduction": (-30.0, 20.0)}
 
 
-def geometry() -> None:
+def geometry(corrected: bool) -> None:
     m = load_model()
-    one = moment_arms_1d(m, DATA / "gait14dof22musc_mtu_curves.csv", FULL_RANGE_DEG)
-    print(f"\nGeometry, full range of motion: {len(one)} muscle-coordinate pairs; worst length RMSE "
+    paths = KneePaths(m) if corrected else None
+    one = moment_arms_1d(m, DATA / "gait14dof22musc_mtu_curves.csv", FULL_RANGE_DEG, paths)
+    which = "v2 (MuJoCo's tendons + OpenSim's knee paths)" if corrected else "v0/v1 (MuJoCo's tendons alone)"
+    print(f"\nGeometry of {which}, full range of motion: {len(one)} muscle-coordinate pairs; worst length RMSE "
           f"{1e3 * max(g.length_rmse for g in one):.2f} mm, worst moment-arm RMSE "
           f"{1e3 * max(g.moment_arm_rmse[0] for g in one):.2f} mm; over 3 mm:")
     for g in sorted(one, key=lambda g: -max(g.length_rmse, g.moment_arm_rmse[0])):
@@ -92,7 +96,7 @@ def geometry() -> None:
                   f"{1e3 * g.moment_arm_rmse[0]:.2f} mm")
     print("\n| bi-articular muscle | grid | poses | length RMSE (mm) | moment-arm RMSE (mm), each coordinate |")
     print("|---|---|---|---|---|")
-    for g in moment_arms_2d(m, DATA / "gait14dof22musc_moment_arms_2d.csv"):
+    for g in moment_arms_2d(m, DATA / "gait14dof22musc_moment_arms_2d.csv", paths):
         arms = " / ".join(f"{1e3 * a:.2f}" for a in g.moment_arm_rmse)
         print(f"| {g.muscle} | {' x '.join(g.coordinates)} | {g.n} | {1e3 * g.length_rmse:.2f} | {arms} |")
 

@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from musclewalk.model import thelen as T
 from musclewalk.model.kinematics import mtu_length_and_moment_arm, set_coordinates
+from musclewalk.model.paths import KneePaths
 from musclewalk.model.stepping import ThelenStepper
 
 FloatArray = NDArray[np.float64]
@@ -26,6 +27,24 @@ FloatArray = NDArray[np.float64]
 #: The walking range (deg) of each swept coordinate, where the moment targets apply.
 WALKING_RANGE_DEG = {"hip_flexion_r": (-30.0, 60.0), "knee_angle_r": (-90.0, 0.0), "ankle_angle_r": (-30.0, 20.0),
                      "hip_adduction_r": (-20.0, 15.0)}
+
+
+def path_length_and_moment_arm(model: mujoco.MjModel, data: mujoco.MjData, muscle: str, coordinate: str,
+                               paths: KneePaths | None) -> tuple[float, float]:
+    """Musculotendon length (m) and moment arm (m) about ``coordinate`` at ``data``'s pose, as v2 sees them:
+    MuJoCo's tendon plus the knee path correction ``paths`` where it applies (None: MuJoCo's alone)."""
+    length, arm = mtu_length_and_moment_arm(model, data, muscle, coordinate)
+    if paths is not None:
+        a = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, muscle)
+        hit = np.flatnonzero(paths.actuators == a)
+        if hit.size:
+            k = int(hit[0])
+            dl, dr = paths.at(k, float(data.qpos[paths.qpos_adr[k]]))
+            length += dl
+            if int(model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, coordinate)]) == \
+                    paths.dof_adr[k]:
+                arm += dr
+    return length, arm
 
 
 @dataclass(frozen=True)
@@ -83,7 +102,7 @@ def isometric_points(model: mujoco.MjModel, path: str | Path) -> list[IsometricP
         idx = [names.index(m) for m in mus]
         arms, lengths = [], []
         for m in mus:
-            length, arm = mtu_length_and_moment_arm(model, data, m, coord)
+            length, arm = path_length_and_moment_arm(model, data, m, coord, stepper.knee_paths)
             arms.append(arm)
             lengths.append(length)
         force, arm, length = (np.array([float(r[k]) for r in rows]) for k in
@@ -205,9 +224,10 @@ class GeometryError:
     moment_arm_rmse: tuple[float, ...]
 
 
-def moment_arms_2d(model: mujoco.MjModel, path: str | Path) -> list[GeometryError]:
+def moment_arms_2d(model: mujoco.MjModel, path: str | Path, paths: KneePaths | None = None) -> list[GeometryError]:
     """Bi-articular muscles on OpenSim's two-coordinate grids (``gait14dof22musc_moment_arms_2d.csv``): length
-    and both moment arms against OpenSim's, the other coordinates at 0. ``model`` is not converted."""
+    and both moment arms against OpenSim's, the other coordinates at 0, with the knee path correction ``paths``
+    (v2's geometry) or without (None: MuJoCo's tendons, v0/v1). ``model`` is not converted."""
     data = mujoco.MjData(model)
     errs: dict[tuple[str, str, str], list[tuple[float, float, float]]] = defaultdict(list)
     with open(path, newline="") as f:
@@ -215,8 +235,8 @@ def moment_arms_2d(model: mujoco.MjModel, path: str | Path) -> list[GeometryErro
             ca, cb = r["coordinate_a"], r["coordinate_b"]
             mujoco.mj_resetData(model, data)
             set_coordinates(model, data, {ca: float(r["value_a_rad"]), cb: float(r["value_b_rad"])})
-            length, arm_a = mtu_length_and_moment_arm(model, data, r["muscle"], ca)
-            _, arm_b = mtu_length_and_moment_arm(model, data, r["muscle"], cb)
+            length, arm_a = path_length_and_moment_arm(model, data, r["muscle"], ca, paths)
+            _, arm_b = path_length_and_moment_arm(model, data, r["muscle"], cb, paths)
             errs[(r["muscle"], ca, cb)].append((length - float(r["mtu_length_m"]), arm_a - float(r["moment_arm_a_m"]),
                                                arm_b - float(r["moment_arm_b_m"])))
     out = []
@@ -226,10 +246,11 @@ def moment_arms_2d(model: mujoco.MjModel, path: str | Path) -> list[GeometryErro
     return out
 
 
-def moment_arms_1d(model: mujoco.MjModel, path: str | Path,
-                   ranges_deg: dict[str, tuple[float, float]]) -> list[GeometryError]:
+def moment_arms_1d(model: mujoco.MjModel, path: str | Path, ranges_deg: dict[str, tuple[float, float]],
+                   paths: KneePaths | None = None) -> list[GeometryError]:
     """Every muscle-coordinate pair of OpenSim's one-coordinate sweeps (``gait14dof22musc_mtu_curves.csv``)
-    within ``ranges_deg`` (coordinate name without its side suffix -> (min, max) deg)."""
+    within ``ranges_deg`` (coordinate name without its side suffix -> (min, max) deg), with or without the knee
+    path correction ``paths`` (see :func:`moment_arms_2d`)."""
     data = mujoco.MjData(model)
     errs: dict[tuple[str, str], list[tuple[float, float]]] = defaultdict(list)
     with open(path, newline="") as f:
@@ -240,7 +261,7 @@ def moment_arms_1d(model: mujoco.MjModel, path: str | Path,
                 continue
             mujoco.mj_resetData(model, data)
             set_coordinates(model, data, {coord: q})
-            length, arm = mtu_length_and_moment_arm(model, data, r["muscle"], coord)
+            length, arm = path_length_and_moment_arm(model, data, r["muscle"], coord, paths)
             errs[(r["muscle"], coord)].append((length - float(r["mtu_length_m"]), arm - float(r["moment_arm_m"])))
     out = []
     for (mus, coord), e in errs.items():

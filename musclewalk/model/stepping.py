@@ -170,7 +170,8 @@ class HillStepper:
 class ThelenStepper(HillStepper):
     """:class:`HillStepper`'s scheme with OpenSim's Thelen2003 muscles (physics ``"thelen"``, the -v2 envs):
     elastic tendons with the fibre length as a state, and activation integrated exactly over each step
-    (:mod:`musclewalk.model.thelen`).
+    (:mod:`musclewalk.model.thelen`), on OpenSim's knee paths (:mod:`musclewalk.model.paths`: the muscles
+    crossing a knee get OpenSim's musculotendon length and knee moment arm).
 
     Each step the fibre length solves the tendon-fibre equilibrium (backward Euler in the fibre velocity) at
     the current musculotendon length and activation; the tendon force is applied explicitly; the
@@ -191,8 +192,11 @@ class ThelenStepper(HillStepper):
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         from musclewalk.model import thelen as T
+        from musclewalk.model.paths import KneePaths
 
         tprm = T.thelen_parameters(model)
+        #: OpenSim's knee paths for the muscles crossing a knee (:mod:`musclewalk.model.paths`)
+        self.knee_paths = kp = KneePaths(model)
         super().__init__(model, data)
         self._T = T
         #: shape ``(nu, thelen.TP_SIZE)``: the Thelen parameters per actuator (``thelen.TP_*``)
@@ -203,7 +207,11 @@ class ThelenStepper(HillStepper):
         model.actuator_actlimited[self.muscles] = 1
         mv = self._views[2]
         tplan = np.array([mv.offset["actuator_actrange"]], dtype=np.intp)
-        self._targs = (tprm, self.fiber, tplan, float(model.opt.timestep))
+        corr_idx = np.full(model.nu, -1, dtype=np.intp)
+        corr_idx[kp.actuators] = np.arange(len(kp.actuators))
+        corr_adr = np.stack([kp.qpos_adr, kp.dof_adr]).astype(np.intp).reshape(2, len(kp.actuators))
+        self._targs = (tprm, self.fiber, tplan, float(model.opt.timestep), corr_idx, corr_adr,
+                       np.ascontiguousarray(kp.grid), kp.dl, kp.dr, np.zeros(model.nv))
 
     def _run(self, compensate: int) -> None:
         self._T.prepare(*self._args, compensate, *self._targs)

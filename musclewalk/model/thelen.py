@@ -47,12 +47,21 @@ from musclewalk.model.muscle_kernels import (
     COMPENSATE_NONE,
     P_ACT,
     P_BIAS,
+    P_COLIND,
     P_CTRL,
     P_GAIN,
     P_LENGTH,
+    P_MOMENT,
     P_N,
+    P_NV,
     P_PRM,
+    P_QFRC,
+    P_QPOS,
+    P_ROWADR,
+    P_ROWNNZ,
     P_SIZE,
+    S_DAMPING,
+    S_STIFFNESS,
     accumulate_bounds,
     begin_bounds,
     finish_bounds,
@@ -315,14 +324,28 @@ def _solve_bracketed(lmt: float, a: float, lprev: float, inv_hv: float, p: Float
     return l, FT, kT, cos, k_fa, k_fp, c_f
 
 
+@njit(cache=True, nogil=True)
+def _on_grid(values: FloatArray, q: float, q0: float, step: float, n: int) -> float:  # pragma: no cover
+    """Linear interpolation of ``values[:n]`` on the grid ``q0 + step * arange(n)`` at ``q`` (clamped)."""
+    t = (q - q0) / step
+    if t <= 0.0:
+        return values[0]
+    if t >= n - 1:
+        return values[n - 1]
+    j = int(t)
+    f = t - j
+    return values[j] + f * (values[j + 1] - values[j])
+
+
 #: Entries of :func:`prepare`'s ``tplan``: the flat offset of ``actuator_actrange`` in the model view.
 TPL_ACTRANGE, TPL_SIZE = 0, 1
 
 
 @njit(cache=True, nogil=True)
 def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray, params: FloatArray,
-            state: FloatArray, compensate: int, tprm: FloatArray, fib: FloatArray, tplan: IntArray,
-            h: float) -> None:  # pragma: no cover (compiled)
+            state: FloatArray, compensate: int, tprm: FloatArray, fib: FloatArray, tplan: IntArray, h: float,
+            corr_idx: IntArray, corr_adr: IntArray, corr_grid: FloatArray, corr_dl: FloatArray, corr_dr: FloatArray,
+            extra: FloatArray) -> None:  # pragma: no cover (compiled)
     """One physics step's muscle work for the elastic-tendon muscles, after ``mj_step1``.
 
     As :func:`musclewalk.model.muscle_kernels.prepare` (same ``plan``, ``state`` and compensation modes), with
@@ -344,11 +367,18 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
         fib: shape ``(FB_SIZE, nu)``, the fibre state (``FB_*``), read and written.
         tplan: ``TPL_*`` offsets into ``mm``.
         h: the physics timestep (s).
+        corr_idx, corr_adr, corr_grid, corr_dl, corr_dr: the knee path correction
+            (:class:`~musclewalk.model.paths.KneePaths`): per actuator its row ``k`` or -1 (shape ``(nu,)``); per
+            row the knee's qpos and dof address (shape ``(2, k)``), grid start, step and size (shape ``(3, k)``)
+            and the length and moment-arm differences (m, shape ``(k, n)``). A corrected muscle's fibre sees
+            ``l_MT + dl``; the knee gets ``-F_T dr`` through ``qfrc_applied`` and ``(m + dr)^2`` in its bounds.
+        extra: shape ``(nv,)``, work space (those generalised forces, N m).
     """
     stride = plan[P_PRM]
     n = plan[P_N]
     begin_bounds(d, plan, state, compensate)
     ar = tplan[TPL_ACTRANGE]
+    extra[:] = 0.0
     for k in range(n):
         i = plan[P_SIZE + k]
         p = tprm[i]
@@ -360,7 +390,14 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
         a_next = activation_step(a, d[plan[P_CTRL] + i], h, p[TP_TAU_A], p[TP_TAU_D], amin)
         mm[ar + 2 * i] = a_next
         mm[ar + 2 * i + 1] = a_next
+        kc = corr_idx[i]
+        dr = 0.0
         lmt = d[plan[P_LENGTH] + i]
+        if kc >= 0:
+            qk = d[plan[P_QPOS] + corr_adr[0, kc]]
+            g0, gs, gn = corr_grid[0, kc], corr_grid[1, kc], int(corr_grid[2, kc])
+            lmt += _on_grid(corr_dl[kc], qk, g0, gs, gn)
+            dr = _on_grid(corr_dr[kc], qk, g0, gs, gn)
         if compensate == COMPENSATE_NEW:  # a reset: static equilibrium, then its stiffness over a step
             guess = fib[FB_LENGTH, i] if fib[FB_LENGTH, i] > 0 else p[TP_LOPT]
             l = solve_fiber(lmt, a, 0.0, 0.0, p, guess)[0]
@@ -395,7 +432,22 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
         kf_total = k_f + c_f
         r = kT / (kT + kf_total) if kT + kf_total > 0.0 else 0.0
         accumulate_bounds(d, di, plan, state, i, r * c_f * h, r * k_f)  # c_f (N/m) is the damping over h
+        if kc >= 0 and dr != 0.0:
+            dof = corr_adr[1, kc]
+            extra[dof] -= FT * dr
+            mk = 0.0  # MuJoCo's moment arm of this actuator about the knee dof
+            a0 = plan[P_MOMENT] + di[plan[P_ROWADR] + i]
+            c0 = plan[P_COLIND] + di[plan[P_ROWADR] + i]
+            for q_ in range(di[plan[P_ROWNNZ] + i]):
+                if di[c0 + q_] == dof:
+                    mk = d[a0 + q_]
+            w = (mk + dr) * (mk + dr) - mk * mk
+            state[S_DAMPING, dof] += r * c_f * h * w
+            state[S_STIFFNESS, dof] += r * k_f * w
     finish_bounds(d, mm, plan, state, compensate)
+    if compensate != COMPENSATE_NONE:  # (the same time again: qfrc_applied still holds them)
+        for j in range(plan[P_NV]):
+            d[plan[P_QFRC] + j] += extra[j]
 
 
 def thelen_parameters(model: object) -> FloatArray:

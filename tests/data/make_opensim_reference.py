@@ -20,6 +20,12 @@ It writes, next to this script (the tests read only these CSVs, never OpenSim):
   bi-articular muscles on two-coordinate grids (hamstrings and rect_fem: hip flexion x knee; gastroc: knee x
   ankle) over the full ranges of motion, 10 deg steps.
 
+And, as package data (``musclewalk/model/data/``; v2's knee path correction, :mod:`musclewalk.model.paths`):
+
+- ``gait14dof22musc_knee_paths.csv``: musculotendon length and knee moment arm of every muscle crossing a knee
+  (hamstrings, bifemsh, rect_fem, vasti, gastroc; both sides) on a 1 deg grid of that knee's full range of
+  motion (-120..10 deg), the other coordinates at 0.
+
 Units: m, N, rad, s.
 """
 
@@ -45,6 +51,8 @@ ACTIVATIONS = (1.0, 0.01)
 PAIRS_2D = {"hamstrings_r": ("hip_flexion_r", "knee_angle_r"), "rect_fem_r": ("hip_flexion_r", "knee_angle_r"),
             "gastroc_r": ("knee_angle_r", "ankle_angle_r")}
 STEP_OFF, STEP_END, STEP_DT = 0.2, 0.5, 0.001
+KNEE_MUSCLES = ("hamstrings", "bifemsh", "rect_fem", "vasti", "gastroc")
+PACKAGE_DATA = HERE.parent.parent / "musclewalk" / "model" / "data"
 
 
 def _write(path: Path, header: list[str], rows: list[list]) -> None:
@@ -155,9 +163,29 @@ def moment_arms_2d() -> None:
             "moment_arm_a_m", "moment_arm_b_m"], rows)
 
 
+def knee_paths() -> None:
+    model, state = _model()
+    cs = model.getCoordinateSet()
+    rows = []
+    for side in ("r", "l"):
+        knee = cs.get(f"knee_angle_{side}")
+        for deg in range(-120, 11):
+            _zero_pose(model, state)
+            knee.setValue(state, math.radians(deg), False)
+            model.realizePosition(state)
+            for mus in KNEE_MUSCLES:
+                m = model.getMuscles().get(f"{mus}_{side}")
+                rows.append([f"{mus}_{side}", f"knee_angle_{side}", math.radians(deg), m.getLength(state),
+                             m.computeMomentArm(state, knee)])
+    PACKAGE_DATA.mkdir(exist_ok=True)
+    _write(PACKAGE_DATA / "gait14dof22musc_knee_paths.csv",
+           ["muscle", "coordinate", "coordinate_value_rad", "mtu_length_m", "moment_arm_m"], rows)
+
+
 if __name__ == "__main__":
     osim.Logger.setLevelString("error")
     osim.Logger.removeFileSink()  # no opensim.log left behind
     isometric()
+    knee_paths()
     moment_arms_2d()
     activation_step()

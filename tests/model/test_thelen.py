@@ -189,7 +189,7 @@ def test_tendon_forces_within_3_percent_of_f0(isometric):
     assert max(s.worst_force for s in summary) <= 0.03
 
 
-@pytest.mark.parametrize("coordinate", ["hip_flexion_r", "ankle_angle_r", "hip_adduction_r"])
+@pytest.mark.parametrize("coordinate", ["hip_flexion_r", "knee_angle_r", "ankle_angle_r", "hip_adduction_r"])
 def test_isometric_moments_within_5_percent(isometric, coordinate):
     rows = {s.activation: s for s in summarise(isometric) if s.coordinate == coordinate}
     assert rows[1.0].worst_relative <= 0.05
@@ -204,14 +204,41 @@ def test_the_ankle_is_no_longer_rigid_tendon(isometric):
     assert at[(20, 0.01)].moment == pytest.approx(-44.1, abs=1.5)
 
 
-def test_knee_moments_within_the_geometry_error(isometric):
-    """The knee's moments (walking range) differ from OpenSim's by its moment arms (the fixed pivot and the
-    quadriceps' path points: up to ~6 mm in deep flexion), not by the forces: OpenSim's forces on our arms give
-    our moment to within the force error (<= 1.2 % of F0 there)."""
-    for p in isometric:
-        if p.coordinate == "knee_angle_r" and -math.pi / 2 - 1e-9 <= p.value <= 1e-9:  # the walking range
-            mixed = float(np.dot(p.opensim_force, p.arm))
-            assert p.moment == pytest.approx(mixed, abs=0.012 * float(np.dot(p.max_isometric_force, np.abs(p.arm))))
+def test_v2_geometry_matches_opensim_off_its_calibration_poses():
+    """The knee path correction is calibrated with the other coordinates at 0; on OpenSim's hip x knee and
+    knee x ankle grids (bi-articular muscles) and over every coordinate's full range it holds to < 1 mm, where
+    MuJoCo's tendons alone are 3-4.3 mm off at the knee (tests/model/test_opensim_curves.py bounds those)."""
+    from musclewalk.model.fidelity import moment_arms_1d, moment_arms_2d
+    from musclewalk.model.paths import KneePaths
+
+    m = load_model()
+    paths = KneePaths(m)
+    assert sorted(m.actuator(int(a)).name for a in paths.actuators) == sorted(
+        f"{x}_{s}" for x in ("hamstrings", "bifemsh", "rect_fem", "vasti", "gastroc") for s in "rl")
+    two = moment_arms_2d(m, DATA / "gait14dof22musc_moment_arms_2d.csv", paths)
+    assert len(two) == 3
+    for g in two:
+        assert g.length_rmse <= 0.5e-3 and max(g.moment_arm_rmse) <= 1e-3, g
+    full = {"hip_flexion": (-30, 90), "knee_angle": (-120, 10), "ankle_angle": (-40, 20), "hip_adduction": (-30, 20)}
+    one = moment_arms_1d(m, DATA / "gait14dof22musc_mtu_curves.csv", full, paths)
+    assert len(one) == 40
+    assert max(max(g.length_rmse, g.moment_arm_rmse[0]) for g in one) <= 1e-3
+
+
+def test_knee_correction_reaches_the_knee(stepped):
+    """At rest after a reset the knee's applied force is exactly the correction, -F_T dr summed over the
+    corrected muscles (the damping compensation is D qvel = 0)."""
+    m, d, st = stepped
+    standing_state(m, d)
+    d.act[:] = 0.6
+    st.forward()
+    kp = st.knee_paths
+    expected = np.zeros(m.nv)
+    for k, a in enumerate(kp.actuators):
+        dr = kp.at(k, float(d.qpos[kp.qpos_adr[k]]))[1]
+        expected[kp.dof_adr[k]] -= st.fiber[T.FB_TENDON, a] * dr
+    assert np.count_nonzero(expected) == 2 and np.max(np.abs(expected)) > 1.0  # N m: both knees, not nothing
+    np.testing.assert_allclose(d.qfrc_applied, expected, atol=1e-9)
 
 
 # ------------------------------------------------------------------------------------------------ the stepper
@@ -283,6 +310,12 @@ def test_joint_bounds_are_the_musculotendon_stiffness_over_a_step():
     h = m.opt.timestep
     moment = np.zeros((m.nu, m.nv))
     mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr, d.moment_colind)
+    kp = st.knee_paths  # OpenSim's knee paths: length and knee moment arm corrections
+    dlen = np.zeros(m.nu)
+    for k, a in enumerate(kp.actuators):
+        dl, dr = kp.at(k, float(d.qpos[kp.qpos_adr[k]]))
+        dlen[a] = dl
+        moment[a, kp.dof_adr[k]] += dr
     expected = np.zeros(m.nv)
     checked = 0
     for i in range(m.nu):
@@ -290,7 +323,8 @@ def test_joint_bounds_are_the_musculotendon_stiffness_over_a_step():
         kT, kfa, kfp, cf = (st.fiber[r, i] for r in (T.FB_KT, T.FB_KFA, T.FB_KFP, T.FB_CF))
         ks = kT * (kfa + kfp + cf) / (kT + kfa + kfp + cf)  # the series stiffness the kernel applies
         expected += ks * moment[i] ** 2
-        lmt, lprev, l = float(d.actuator_length[i]), float(st.fiber[T.FB_PREV, i]), float(st.fiber[T.FB_LENGTH, i])
+        lmt = float(d.actuator_length[i]) + dlen[i]
+        lprev, l = float(st.fiber[T.FB_PREV, i]), float(st.fiber[T.FB_LENGTH, i])
         if l / p[T.TP_LOPT] < 0.98:  # ascending limb: the active stiffness is not clipped
             eps = 1e-7
             ft = [T.solve_fiber(lmt + s_ * eps, 0.5, lprev, h, p, l)[1] for s_ in (1, -1)]
