@@ -50,7 +50,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :mod:`musclewalk.model.thelen`): elastic tendons with the fibre length as a state (the tendon-fibre
     equilibrium solved every step, backward Euler in the fibre velocity), the Thelen curves and constant-thickness
     pennation of the ``.osim``, and OpenSim's activation law integrated exactly over each step (activation in
-    [0.01, 1]); isometric moments at hip and ankle within 1 % of OpenSim 4.6 (``benchmarks/check_muscles.py``).
+    [0.01, 1]), and OpenSim's knee paths for the muscles crossing a knee (:mod:`musclewalk.model.paths`);
+    isometric moments at hip, knee and ankle within 1 % of OpenSim 4.6 (``benchmarks/check_muscles.py``).
     Its stepping is v1's. ``physics='musclewalk'`` (v1) steps it with :class:`~musclewalk.model.stepping.HillStepper`:
     MuJoCo's ``discrete`` integrator, each muscle's exact Hill force applied explicitly every step, and bounds
     of the muscles' damping and stiffness as implicit joint terms, so contacts and couplings are solved in the
