@@ -107,18 +107,23 @@ def mean_bilateral(names: Sequence[str], values: ArrayLike,
 
 
 def heel_strikes_from_grf(time: ArrayLike, vertical_force: ArrayLike, threshold: float = 50.0,
-                          min_interval: float = 0.3) -> FloatArray:
+                          min_interval: float = 0.3, min_stance: float = 0.1, min_swing: float = 0.05) -> FloatArray:
     """Heel-strike (initial-contact) times: the vertical ground reaction force crossing ``threshold`` upwards.
 
-    A crossing counts if the force was at or below the threshold since the previous accepted strike for at
-    least ``min_interval`` s (so a bouncing contact is one strike); the time is linearly interpolated between
-    the two samples around the crossing. A foot already loaded at the first sample is not a strike.
+    A crossing counts if it comes at least ``min_interval`` s after the previous accepted strike (so a bouncing
+    contact is one strike), the foot was unloaded (at or below the threshold) for the ``min_swing`` s before it
+    (so a loaded foot's one-sample dropout, a rebound, is no new strike), and the foot then stays loaded for at
+    least 70 % of the next ``min_stance`` s (so a toe scuffing the ground in swing is no strike); the time is
+    linearly interpolated between the two samples around the crossing. A foot already loaded at the first
+    sample is not a strike.
 
     Args:
         time: shape ``(n,)``, s, increasing.
         vertical_force: shape ``(n,)``, N, the upward ground reaction on one foot.
         threshold: N (default 50 N, about 7 % of gait14dof22musc's body weight).
         min_interval: s, minimum time between two strikes of the same foot.
+        min_stance: s, the window after a crossing that must be mostly loaded (0: no check).
+        min_swing: s, how long the foot must have been unloaded before a crossing (0: no check).
 
     Returns:
         Strike times, shape ``(n_strikes,)``, s, increasing.
@@ -132,8 +137,17 @@ def heel_strikes_from_grf(time: ArrayLike, vertical_force: ArrayLike, threshold:
     for k in up:
         f0, f1 = f[k], f[k + 1]
         ts = float(t[k] + (threshold - f0) / (f1 - f0) * (t[k + 1] - t[k]))
-        if not out or ts - out[-1] >= min_interval:
-            out.append(ts)
+        if out and ts - out[-1] < min_interval:
+            continue
+        if min_swing > 0:
+            before = f[int(np.searchsorted(t, t[k] - min_swing + 1e-12)): k + 1]
+            if t[k] - t[0] >= min_swing and np.any(before > threshold):
+                continue
+        if min_stance > 0:
+            window = f[k + 1: int(np.searchsorted(t, t[k + 1] + min_stance))]
+            if window.size and np.mean(window > threshold) < 0.7:
+                continue
+        out.append(ts)
     return np.asarray(out, dtype=np.float64)
 
 

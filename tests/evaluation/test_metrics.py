@@ -83,6 +83,27 @@ def test_bouncing_contact_is_one_strike_and_no_strike_means_no_cycle() -> None:
     assert heel_strikes_from_grf(t, np.full_like(t, 600.0)).size == 0  # loaded from the start: no strike
 
 
+def test_a_toe_scuff_in_swing_is_no_strike() -> None:
+    t = np.arange(0, 2.0, 0.01)
+    grf = np.zeros_like(t)
+    grf[10:60] = 600   # stance from 0.1 s
+    grf[85:88] = 120   # a 30 ms scuff in swing, 0.75 s after the strike
+    grf[110:160] = 600  # the next stance
+    s = heel_strikes_from_grf(t, grf)
+    np.testing.assert_allclose(s, [0.09 + 0.01 * 50 / 600, 1.09 + 0.01 * 50 / 600], atol=1e-9)
+    # without the stance check the scuff would take the second stance's place (0.3 s apart)
+    np.testing.assert_allclose(heel_strikes_from_grf(t, grf, min_stance=0.0), [s[0], 0.84 + 0.01 * 50 / 120])
+
+
+def test_a_one_sample_dropout_in_stance_is_no_strike() -> None:
+    t = np.arange(0, 2.0, 0.01)
+    grf = np.zeros_like(t)
+    grf[10:110] = 600  # a 1 s stance with a 10 ms dropout 0.5 s in (a rebound read as 0 N)
+    grf[60] = 0.0
+    assert heel_strikes_from_grf(t, grf).size == 1
+    assert heel_strikes_from_grf(t, grf, min_swing=0.0).size == 2
+
+
 def test_stance_fraction_and_step_symmetry_hand_values():
     from musclewalk.evaluation.metrics import stance_fraction, step_symmetry_index
 
