@@ -19,7 +19,6 @@ A parameter file (``musclewalk control optimize`` writes one, ``assets/controlle
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -239,16 +238,9 @@ class ReflexParams:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> ReflexParams:
         """Read a parameter file (errors name the file and field)."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"reflex parameter file {path} does not exist")
-        try:
-            raw = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"{path}: not valid JSON: {exc}") from exc
-        if not isinstance(raw, dict):
-            raise ValueError(f"{path}: a reflex parameter file must be a JSON object")
-        return cls.from_dict(raw, str(path))
+        from musclewalk.configs import read_json_object
+
+        return cls.from_dict(read_json_object(path), str(path))
 
     @classmethod
     def nominal(cls, dimension: int, **kw: Any) -> ReflexParams:
