@@ -18,7 +18,7 @@ from musclewalk.motion.convert import (
 from musclewalk.motion.mot import read_mot
 
 DATA = imitation_data_dir()
-SHARED = Path("/work/shared/reference/gait")
+SHARED = Path(__file__).resolve().parents[3] / "shared" / "reference" / "gait"  # beside the repository, if any
 
 
 @pytest.mark.parametrize("conv", DEFAULT_CONVERSIONS, ids=lambda c: c.target)
