@@ -96,10 +96,8 @@ _TOE_SCALE = F_TOE / (math.exp(K_TOE) - 1.0)
 
 
 @njit(cache=True, nogil=True)
-def tendon_force(strain: float, e0: float) -> tuple[float, float]:  # pragma: no cover (compiled)
-    """Thelen's normalised tendon force ``fse`` and ``dfse/de`` at tendon strain ``e`` (``e0``: strain at F0)."""
-    e_toe = E_TOE_FACTOR * e0
-    klin = 0.67 / (e0 - e_toe)
+def _tendon(strain: float, e_toe: float, klin: float) -> tuple[float, float]:  # pragma: no cover (compiled)
+    """:func:`tendon_force` with its toe strain and linear slope given (per muscle: ``TP_ETOE``, ``TP_KLIN``)."""
     if strain > e_toe:
         return klin * (strain - e_toe) + F_TOE, klin
     if strain > 0.0:
@@ -109,21 +107,68 @@ def tendon_force(strain: float, e0: float) -> tuple[float, float]:  # pragma: no
 
 
 @njit(cache=True, nogil=True)
+def tendon_force(strain: float, e0: float) -> tuple[float, float]:  # pragma: no cover (compiled)
+    """Thelen's normalised tendon force ``fse`` and ``dfse/de`` at tendon strain ``e`` (``e0``: strain at F0)."""
+    e_toe = E_TOE_FACTOR * e0
+    return _tendon(strain, e_toe, 0.67 / (e0 - e_toe))
+
+
+@njit(cache=True, nogil=True)
+def _active_fl(lN: float, ikshape: float) -> tuple[float, float]:  # pragma: no cover (compiled)
+    """:func:`active_force_length` with ``1 / kshape`` given."""
+    x = lN - 1.0
+    f = math.exp(-x * x * ikshape)
+    return f, -2.0 * x * ikshape * f
+
+
+@njit(cache=True, nogil=True)
 def active_force_length(lN: float, kshape: float) -> tuple[float, float]:  # pragma: no cover (compiled)
     """``fal(lN) = exp(-(lN - 1)^2 / kshape)`` and its derivative."""
-    x = lN - 1.0
-    f = math.exp(-x * x / kshape)
-    return f, -2.0 * x / kshape * f
+    return _active_fl(lN, 1.0 / kshape)
+
+
+@njit(cache=True, nogil=True)
+def _passive_fl(lN: float, kpe_e0: float, ipden: float) -> tuple[float, float]:  # pragma: no cover (compiled)
+    """:func:`passive_force_length` with ``kpe / e0`` and ``1 / (exp(kpe) - 1)`` given."""
+    if lN <= 1.0:
+        return 0.0, 0.0
+    ex = math.exp(kpe_e0 * (lN - 1.0))
+    return (ex - 1.0) * ipden, kpe_e0 * ex * ipden
 
 
 @njit(cache=True, nogil=True)
 def passive_force_length(lN: float, e0: float, kpe: float) -> tuple[float, float]:  # pragma: no cover (compiled)
     """``fpe(lN)`` (0 for lN <= 1) and its derivative."""
-    if lN <= 1.0:
-        return 0.0, 0.0
-    ex = math.exp(kpe * (lN - 1.0) / e0)
-    den = math.exp(kpe) - 1.0
-    return (ex - 1.0) / den, kpe / e0 * ex / den
+    return _passive_fl(lN, kpe / e0, 1.0 / (math.exp(kpe) - 1.0))
+
+
+@njit(cache=True, nogil=True)
+def fv_constants(af: float, flen: float, thresh: float) -> tuple[float, float, float]:  # pragma: no cover
+    """Where the eccentric force-velocity curve turns linear: ``(fv_th, w_th, slope there)``, ``fv_th = thresh
+    * flen``."""
+    k = 2.0 + 2.0 / af
+    fth = thresh * flen
+    c_th = (flen - 1.0) * (fth - 1.0) / (flen - fth)
+    d = flen - 1.0 + c_th
+    return fth, c_th / k, k * (flen - 1.0) * (flen - 1.0) / (d * d)
+
+
+@njit(cache=True, nogil=True)
+def _fv(w: float, af: float, flen: float, fth: float, w_th: float,
+        s_th: float) -> tuple[float, float]:  # pragma: no cover (compiled)
+    """:func:`force_velocity` with :func:`fv_constants` given (per muscle: ``TP_FTH``, ``TP_WTH``, ``TP_STH``)."""
+    if w <= -1.0:
+        s = af / (1.0 + af)
+        return s * (w + 1.0), s
+    if w <= 0.0:
+        d = 1.0 - w / af
+        return (1.0 + w) / d, (1.0 + 1.0 / af) / (d * d)
+    if w < w_th:
+        k = 2.0 + 2.0 / af
+        c = w * k
+        d = 1.0 / (flen - 1.0 + c)
+        return (c * flen + flen - 1.0) * d, k * (flen - 1.0) * (flen - 1.0) * d * d
+    return fth + s_th * (w - w_th), s_th
 
 
 @njit(cache=True, nogil=True)
@@ -131,23 +176,8 @@ def force_velocity(w: float, af: float, flen: float, thresh: float) -> tuple[flo
     """Thelen's force-velocity multiplier ``fv(w)`` and ``dfv/dw``; ``w``: fibre velocity over
     ``(0.25 + 0.75 a) v_max l_opt`` (lengthening > 0). Linear below ``fv = 0`` (``w < -1``) and above
     ``fv = thresh * flen``."""
-    if w <= -1.0:
-        s = af / (1.0 + af)
-        return s * (w + 1.0), s
-    if w <= 0.0:
-        d = 1.0 - w / af
-        return (1.0 + w) / d, (1.0 + 1.0 / af) / (d * d)
-    k = 2.0 + 2.0 / af
-    fth = thresh * flen
-    c_th = (flen - 1.0) * (fth - 1.0) / (flen - fth)
-    w_th = c_th / k
-    if w < w_th:
-        c = w * k
-        d = flen - 1.0 + c
-        return (c * flen + flen - 1.0) / d, k * (flen - 1.0) * (flen - 1.0) / (d * d)
-    d = flen - 1.0 + c_th
-    s = k * (flen - 1.0) * (flen - 1.0) / (d * d)
-    return fth + s * (w - w_th), s
+    fth, w_th, s_th = fv_constants(af, flen, thresh)
+    return _fv(w, af, flen, fth, w_th, s_th)
 
 
 @njit(cache=True, nogil=True)
@@ -195,44 +225,14 @@ def _residual(l: float, lmt: float, a: float, lprev: float, inv_hv: float,
     x = math.sqrt(max(l * l - hgt * hgt, 0.0))
     il = 1.0 / l
     cos = x * il
-    # tendon (tendon_force, with the constants of this muscle)
-    e = (lmt - x) * p[TP_ILTS] - 1.0
-    e_toe = p[TP_ETOE]
-    if e > e_toe:
-        fse, dfse = p[TP_KLIN] * (e - e_toe) + F_TOE, p[TP_KLIN]
-    elif e > 0.0:
-        ex = math.exp(K_TOE * e / e_toe)
-        fse, dfse = _TOE_SCALE * (ex - 1.0), _TOE_SCALE * K_TOE / e_toe * ex
-    else:
-        fse, dfse = 0.0, 0.0
+    fse, dfse = _tendon((lmt - x) * p[TP_ILTS] - 1.0, p[TP_ETOE], p[TP_KLIN])
     FT = F0 * fse
     kT = F0 * dfse * p[TP_ILTS]
     lN = l * ilopt
-    y = lN - 1.0
-    fal = math.exp(-y * y * p[TP_IKACT])
-    dfal = -2.0 * y * p[TP_IKACT] * fal
-    if lN > 1.0:
-        ex = math.exp(p[TP_KPE_E0] * y)
-        fpe, dfpe = (ex - 1.0) * p[TP_IPDEN], p[TP_KPE_E0] * ex * p[TP_IPDEN]
-    else:
-        fpe, dfpe = 0.0, 0.0
+    fal, dfal = _active_fl(lN, p[TP_IKACT])
+    fpe, dfpe = _passive_fl(lN, p[TP_KPE_E0], p[TP_IPDEN])
     if inv_hv > 0.0:
-        w = (l - lprev) * inv_hv
-        af = p[TP_AF]
-        if w <= -1.0:
-            sl = af / (1.0 + af)
-            fv, dfv = sl * (w + 1.0), sl
-        elif w <= 0.0:
-            dd = 1.0 - w / af
-            fv, dfv = (1.0 + w) / dd, (1.0 + 1.0 / af) / (dd * dd)
-        elif w < p[TP_WTH]:
-            flen = p[TP_FLEN]
-            k = 2.0 + 2.0 / af
-            c = w * k
-            dd = 1.0 / (flen - 1.0 + c)
-            fv, dfv = (c * flen + flen - 1.0) * dd, k * (flen - 1.0) * (flen - 1.0) * dd * dd
-        else:
-            fv, dfv = p[TP_FTH] + p[TP_STH] * (w - p[TP_WTH]), p[TP_STH]
+        fv, dfv = _fv((l - lprev) * inv_hv, p[TP_AF], p[TP_FLEN], p[TP_FTH], p[TP_WTH], p[TP_STH])
     else:
         fv, dfv = 1.0, 0.0
     FM = F0 * (a * fal * fv + fpe)
@@ -495,11 +495,7 @@ def thelen_parameters(model: object) -> FloatArray:
         out[i, TP_IPDEN] = 1.0 / (np.exp(t["KshapePassive"]) - 1.0)
         out[i, TP_KPE_E0] = t["KshapePassive"] / t["FmaxMuscleStrain"]
         out[i, TP_IKACT] = 1.0 / t["KshapeActive"]
-        fth = t["fv_linear_extrap_threshold"] * flen
-        c_th = (flen - 1.0) * (fth - 1.0) / (flen - fth)
-        out[i, TP_FTH] = fth
-        out[i, TP_WTH] = c_th / (2.0 + 2.0 / af)
-        out[i, TP_STH] = (2.0 + 2.0 / af) * (flen - 1.0) ** 2 / (flen - 1.0 + c_th) ** 2
+        out[i, TP_FTH], out[i, TP_WTH], out[i, TP_STH] = fv_constants(af, flen, t["fv_linear_extrap_threshold"])
         out[i, TP_ILTS] = 1.0 / mp.tendon_slack_length[i]
         out[i, TP_ILOPT] = 1.0 / lopt
     return out
