@@ -30,10 +30,13 @@ class FrozenEncoderExtractor(BaseFeaturesExtractor):
     """SB3 features extractor applying a loaded, frozen encoder to flat Box observations.
 
     Args:
-        observation_space: 1-D ``Box`` of size I (must equal the encoder's input size).
+        observation_space: 1-D ``Box`` of size ``I + passthrough`` (``I``: the encoder's input size).
         encoder_dir: path of an encoder artifact (see :meth:`Encoder.save`); kept as a string so policy kwargs
             stay trivially picklable.
         expected_layout: optional observation layout (list of blocks) the artifact must have been fitted on.
+        passthrough: trailing observation entries joined to the code unencoded (e.g. 2 for the env's ``phase``
+            block, ``WalkConfig.phase_observation``): features are ``(code, obs[:, I:])``, of size
+            ``Z + passthrough``.
     """
 
     def __init__(
@@ -41,13 +44,19 @@ class FrozenEncoderExtractor(BaseFeaturesExtractor):
         observation_space: gym.Space,
         encoder_dir: str | os.PathLike[str],
         expected_layout: LayoutLike | None = None,
+        passthrough: int = 0,
     ) -> None:
         if not isinstance(observation_space, gym.spaces.Box) or len(observation_space.shape) != 1:
             raise EncoderMismatchError(
                 f"FrozenEncoderExtractor needs a 1-D Box observation space, got {observation_space}"
             )
-        enc = load_encoder(encoder_dir, expected_layout=expected_layout, expected_input_dim=observation_space.shape[0])
-        super().__init__(observation_space, features_dim=enc.latent_dim)
+        if passthrough < 0 or passthrough >= observation_space.shape[0]:
+            raise EncoderMismatchError(f"passthrough must be in [0, {observation_space.shape[0]}), got {passthrough}")
+        n_in = observation_space.shape[0] - passthrough
+        enc = load_encoder(encoder_dir, expected_layout=expected_layout, expected_input_dim=n_in)
+        super().__init__(observation_space, features_dim=enc.latent_dim + passthrough)
+        self.n_in = n_in
+        self.passthrough = passthrough
         self.encoder_dir = str(encoder_dir)
         self.kind = enc.kind
         self.env_id = enc.env_id
@@ -65,12 +74,19 @@ class FrozenEncoderExtractor(BaseFeaturesExtractor):
         return fast
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
-        """(batch, I) raw observations -> (batch, Z) codes. The encoder is frozen; gradients w.r.t. the
-        observations still flow (through the eager module) when the input asks for them."""
-        if observations.device.type != "cpu" or observations.requires_grad:
-            return self.encoder(observations.float())
+        """(batch, I + passthrough) raw observations -> (batch, Z + passthrough) features: the codes, then the
+        passthrough entries as they are. The encoder is frozen; gradients w.r.t. the observations still flow
+        (through the eager module) when the input asks for them."""
+        x = observations.float()
+        if self.passthrough:
+            return torch.cat([self._encode(x[:, :self.n_in]), x[:, self.n_in:]], dim=1)
+        return self._encode(x)
+
+    def _encode(self, x: torch.Tensor) -> torch.Tensor:
+        if x.device.type != "cpu" or x.requires_grad:
+            return self.encoder(x)
         with torch.no_grad():
-            return self._fast_encoder()(observations.float())
+            return self._fast_encoder()(x)
 
 
 def inference_module(module: torch.nn.Module) -> Any:
@@ -83,11 +99,15 @@ def inference_module(module: torch.nn.Module) -> Any:
         return module
 
 
-def frozen_encoder_policy_kwargs(encoder_dir: str | os.PathLike[str], **extra: Any) -> dict[str, Any]:
-    """``policy_kwargs`` for an SB3 policy using :class:`FrozenEncoderExtractor` on ``encoder_dir``; ``extra``
-    entries (e.g. ``net_arch``) are merged in."""
+def frozen_encoder_policy_kwargs(encoder_dir: str | os.PathLike[str], passthrough: int = 0,
+                                 **extra: Any) -> dict[str, Any]:
+    """``policy_kwargs`` for an SB3 policy using :class:`FrozenEncoderExtractor` on ``encoder_dir`` (with
+    ``passthrough`` trailing entries joined to the code); ``extra`` entries (e.g. ``net_arch``) are merged in."""
+    fx: dict[str, Any] = {"encoder_dir": str(encoder_dir)}
+    if passthrough:
+        fx["passthrough"] = int(passthrough)
     return {
         "features_extractor_class": FrozenEncoderExtractor,
-        "features_extractor_kwargs": {"encoder_dir": str(encoder_dir)},
+        "features_extractor_kwargs": fx,
         **extra,
     }

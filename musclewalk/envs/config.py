@@ -49,6 +49,12 @@ class WalkConfig:
         "help": "uniform noise (+-, rad and rad/s) added to the free rotational coordinates at reset"})
     absolute_positions: bool = field(default=False, metadata={
         "help": "ground-frame horizontal positions instead of pelvis-relative ones"})
+    phase_observation: bool = field(default=False, metadata={
+        "help": "append the reference phase as (sin, cos) of 2 pi phase to the observation (block 'phase', "
+                "296 -> 298 dims): the imitation reward depends on it"})
+    max_tracking_rmse: float | None = field(default=None, metadata={
+        "help": "terminate when the RMS error of the tracked coordinates' positions exceeds this (rad; "
+                "None: never; early termination as in DeepMimic)"})
     target_velocity: float | None = field(default=None, metadata={
         "help": "target forward pelvis velocity (m/s); None: the reference's forward speed"})
     imitation_coordinates: tuple[str, ...] = field(default=IMITATION_COORDINATES, metadata={
@@ -69,6 +75,9 @@ class WalkConfig:
             raise ValueError(f"physics must be {' or '.join(map(repr, PHYSICS))}, got {self.physics!r}")
         if not (math.isfinite(self.init_activation) and 0.0 <= self.init_activation <= 1.0):
             raise ValueError(f"init_activation must be in [0, 1], got {self.init_activation!r}")
+        if self.max_tracking_rmse is not None and not (math.isfinite(self.max_tracking_rmse)
+                                                       and self.max_tracking_rmse > 0):
+            raise ValueError(f"max_tracking_rmse must be > 0 rad or None, got {self.max_tracking_rmse!r}")
         if not (self.control_dt > 0 and math.isfinite(self.control_dt)):
             raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
         for f in ("imitation_weight", "goal_weight", "effort_weight", "position_weight", "velocity_weight",

@@ -148,5 +148,17 @@ def walk_layout(muscles: Sequence[str], coordinates: Sequence[str], bodies: Sequ
     return ObservationLayout(tuple(blocks))
 
 
+#: Name of the optional trailing block of the reference phase (``WalkConfig.phase_observation``).
+PHASE_BLOCK = "phase"
+
+
+def with_phase(layout: ObservationLayout) -> ObservationLayout:
+    """``layout`` followed by the 2-element block :data:`PHASE_BLOCK`: ``sin(2 pi phase)``, ``cos(2 pi phase)`` of
+    the reference gait phase (phase in [0, 1))."""
+    n = layout.size
+    return ObservationLayout((*layout.blocks, Block(PHASE_BLOCK, n, n + 2, "1", ("sin", "cos"),
+                                                    "reference gait phase: sin and cos of 2 pi phase")))
+
+
 def _per_body(bodies: Sequence[str]) -> tuple[str, ...]:
     return tuple(f"{b}.{a}" for b in bodies for a in _XYZ)

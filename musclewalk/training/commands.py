@@ -8,7 +8,10 @@
 ``--style-weight`` and ``--goal-weight`` set w_S and w_G of the AMP reward (shortcuts for
 ``--reward-kwargs '{"style_weight": ..., "goal_weight": ...}'``; the defaults are AMPConfig's, 0.7 / 0.3).
 
-Precedence: TrainConfig defaults < ``--config FILE`` (JSON, any subset of the fields) < command-line options.
+Presets: ``--preset walk`` (the default: a recipe that walks) or ``--preset study`` (the study's Table 3.2).
+Precedence: the preset < ``--config FILE`` (JSON, any subset of the fields) < command-line options; the JSON
+fields ``--env-kwargs`` / ``--reward-kwargs`` are merged key by key into the preset's and the file's. The
+resolved config is printed and saved as ``RUN/config.json``.
 """
 
 from __future__ import annotations
@@ -17,8 +20,6 @@ import argparse
 import dataclasses
 import json
 from typing import Any
-
-_JSON_FIELDS = ("env_kwargs", "reward_kwargs")
 
 
 def _json_object(text: str) -> dict[str, Any]:
@@ -32,14 +33,18 @@ def _json_object(text: str) -> dict[str, Any]:
 
 
 def config_from_args(a: argparse.Namespace) -> Any:
-    """The resolved TrainConfig: defaults < ``--config FILE`` < options (``--style-weight``/``--goal-weight``
-    go into ``reward_kwargs``)."""
-    from musclewalk.configs import dataclass_from_namespace
-    from musclewalk.training.config import TrainConfig, load_train_config
+    """The resolved TrainConfig: preset < ``--config FILE`` < options (``--style-weight``/``--goal-weight``
+    go into ``reward_kwargs``). The preset is ``--preset``, else the file's ``preset``, else ``walk``."""
+    from musclewalk.configs import read_json_object
+    from musclewalk.training.config import TrainConfig
 
-    base = load_train_config(a.config) if a.config is not None else TrainConfig()
+    file = read_json_object(a.config) if a.config is not None else {}
+    given = {k: (tuple(v) if isinstance(v, list) else v) for k, v in vars(a).items()
+             if k in TrainConfig.__dataclass_fields__}
+    preset = given.get("preset", file.get("preset", "walk"))
+    source = f"{a.config} and the command line" if a.config is not None else "command line"
     try:
-        cfg = dataclass_from_namespace(TrainConfig, a, base=base)
+        cfg = TrainConfig.from_layers(str(preset), file, given, source=source)
     except TypeError as exc:
         raise ValueError(str(exc)) from exc
     weights = {k: getattr(a, k) for k in ("style_weight", "goal_weight") if getattr(a, k, None) is not None}
@@ -65,7 +70,9 @@ def _cmd_train(a: argparse.Namespace) -> int:
     else:
         if a.out is None:
             raise ValueError("act train needs --out RUN (or --resume RUN)")
-        result = train(config_from_args(a), a.out)
+        cfg = config_from_args(a)
+        print(json.dumps(cfg.resolved().to_dict(), indent=1))
+        result = train(cfg, a.out)
     print(f"{result.run_dir}: {result.num_timesteps} steps, model {result.model_path} "
           f"({result.steps_per_s:.0f} env steps/s)")
     return 0
@@ -83,11 +90,13 @@ def add_act_training_commands(sub: argparse._SubParsersAction) -> None:  # type:
     t.add_argument("--resume", metavar="RUN", help="continue RUN from its latest checkpoint")
     t.add_argument("--env", "--env-id", dest="env_id", default=argparse.SUPPRESS,
                    help=f"gymnasium id of the environment (default: {TrainConfig.env_id})")
-    for name in _JSON_FIELDS:
+    from musclewalk.training.config import JSON_FIELDS
+
+    for name in JSON_FIELDS:
         f = TrainConfig.__dataclass_fields__[name]
         t.add_argument(f"--{name.replace('_', '-')}", dest=name, type=_json_object, default=argparse.SUPPRESS,
                        metavar="JSON", help=f"{f.metadata.get('help', '')} (default: {{}})")
-    add_dataclass_arguments(t, TrainConfig, skip=("env_id", *_JSON_FIELDS))
+    add_dataclass_arguments(t, TrainConfig, skip=("env_id", *JSON_FIELDS))
     t.add_argument("--style-weight", type=float, default=None, help="w_S of --reward amp (default: 0.7)")
     t.add_argument("--goal-weight", type=float, default=None, help="w_G of --reward amp (default: 0.3)")
     t.set_defaults(func=_cmd_train)

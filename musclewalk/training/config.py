@@ -1,8 +1,19 @@
 """The one typed configuration of a phase 2 PPO run: the single source of its defaults and of the CLI's help.
 
-Defaults follow the study (Table 3.2): seed 42, 20 environments, ``n_steps`` 1024, 4 epochs, minibatch 512,
-gamma 0.999, GAE lambda 0.9, clip range 0.2, entropy coefficient 0.01, learning rate 1e-3, and separate policy
-and value MLPs of 3 hidden layers of 312 units.
+Two presets (``--preset``):
+
+- ``"walk"`` (the defaults below, for new users): a standard locomotion PPO recipe that walks. Reference state
+  initialisation and the reference phase in the observation (``env_kwargs`` ``init="reference"``,
+  ``phase_observation=True``), 16 environments, gamma 0.99 (a 1 s horizon at 0.01 s steps), GAE lambda 0.95,
+  learning rate 3e-4, no entropy bonus, 10 epochs of minibatches of 4096, and an initial action std of
+  ``exp(-1)`` (``log_std_init``) so that excitations are not saturated by the exploration noise.
+- ``"study"``: the study's Table 3.2 (:data:`PRESETS`), kept exactly: seed 42, 20 environments, ``n_steps``
+  1024, 4 epochs, minibatch 512, gamma 0.999, GAE lambda 0.9, clip range 0.2, entropy coefficient 0.01, learning
+  rate 1e-3, ``log_std_init`` 0, the env's default start and observation (``env_kwargs`` ``{}``).
+
+Both use separate policy and value MLPs of 3 hidden layers of 312 units (tanh). :meth:`TrainConfig.from_preset`
+builds a preset; the CLI's precedence is preset < ``--config FILE`` < options, and the JSON fields
+(``env_kwargs``, ``reward_kwargs``) are merged key by key across those layers.
 
 How actions reach the muscles (``action_transform``, see :class:`musclewalk.training.run.ExcitationAction`):
 
@@ -15,7 +26,8 @@ How observations are normalised (``obs_normalization``):
 - ``"auto"`` (default) resolves to ``"vecnormalize"`` for the raw-observation variant (``encoder=None``) and to
   ``"none"`` with an encoder: the frozen encoder z-scores its input with the statistics of its own training
   set (its artifact's normalisation), so it must see raw observations. ``"vecnormalize"`` together with an
-  encoder is an error for that reason.
+  encoder is an error for that reason. With ``phase_observation`` the 2 phase entries (already in [-1, 1]) are
+  joined to the encoder's code.
 - ``"vecnormalize"``: SB3 ``VecNormalize`` running mean / variance of the observations (clipped at
   ``clip_obs``), saved to ``RUN/vecnormalize.pkl`` and with every checkpoint; rewards are normalised too only
   with ``normalize_reward``.
@@ -40,17 +52,32 @@ VEC_ENVS = ("dummy", "subproc")
 #: wrapper from ``musclewalk.training.amp`` (see :mod:`musclewalk.training.vec`).
 REWARDS = ("imitation", "goal", "amp")
 ACTIVATIONS = ("tanh", "relu", "elu")
+#: Fields holding JSON objects: merged key by key across the preset, a config file and the options.
+JSON_FIELDS = ("env_kwargs", "reward_kwargs")
+
+#: The fields each preset sets on top of the dataclass defaults ("walk" is the defaults themselves). "study" is
+#: the study's Table 3.2.
+PRESETS: dict[str, dict[str, Any]] = {
+    "walk": {},
+    "study": {"preset": "study", "env_kwargs": {}, "n_envs": 20, "total_timesteps": 10_000_000, "n_steps": 1024,
+              "batch_size": 512, "n_epochs": 4, "gamma": 0.999, "gae_lambda": 0.9, "ent_coef": 0.01,
+              "learning_rate": 1e-3, "log_std_init": 0.0},
+}
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     """Configuration of ``musclewalk act train`` (one PPO run). Every field is a ``--field-name`` option."""
 
+    preset: str = field(default="walk", metadata={
+        "help": "'walk' (a recipe that walks: reference starts, phase observation, gamma 0.99, ...) or 'study' "
+                "(Table 3.2 exactly); the other options override it"})
     # -- environment -------------------------------------------------------------------------------------------
     env_id: str = field(default="musclewalk/Walk3D-v2", metadata={"help": "gymnasium id of the environment"})
-    env_kwargs: dict[str, Any] = field(default_factory=dict, metadata={
-        "help": "keyword arguments of gymnasium.make (WalkConfig fields), JSON on the command line, "
-                "e.g. '{\"init\": \"reference\"}'"})
+    env_kwargs: dict[str, Any] = field(default_factory=lambda: {"init": "reference", "phase_observation": True},
+                                       metadata={
+        "help": "keyword arguments of gymnasium.make (WalkConfig fields), JSON on the command line, merged into "
+                "the preset's, e.g. '{\"target_velocity\": 1.2}'"})
     max_episode_steps: int = field(default=1000, metadata={"help": "episode length limit (control steps)"})
     action_transform: str = field(default="clip", metadata={
         "help": "'clip': actions in [-1, 1] clipped, u = (a + 1) / 2; 'tanh': actions in [-5, 5], "
@@ -68,23 +95,35 @@ class TrainConfig:
                 "'vecnormalize' or 'none'"})
     normalize_reward: bool = field(default=False, metadata={"help": "VecNormalize also scales rewards"})
     clip_obs: float = field(default=10.0, metadata={"help": "VecNormalize clips normalised observations at +-"})
+    # -- demonstrations (musclewalk.training.demonstrations) --------------------------------------------------
+    demonstrations: str | None = field(default=None, metadata={
+        "help": "behaviour cloning before PPO from a demonstrator, 'reflex:PARAMS.json' (a reflex walker of "
+                "musclewalk control, e.g. assets/controllers/reflex_2d_1.25_v2.json); none: from scratch"})
+    demo_episodes: int = field(default=16, metadata={
+        "help": "demonstration episodes (from reference phases spread over the cycle, max_episode_steps each)"})
+    dagger_rounds: int = field(default=3, metadata={
+        "help": "DAgger rounds after cloning: the policy walks demo_episodes episodes, the demonstrator labels them"})
+    bc_epochs: int = field(default=30, metadata={"help": "behaviour-cloning passes over the demonstrations"})
+    bc_learning_rate: float = field(default=1e-3, metadata={"help": "behaviour-cloning Adam learning rate"})
     # -- vectorisation ---------------------------------------------------------------------------------------
     seed: int = field(default=42, metadata={"help": "seed of PPO, the action noise and the environments"})
-    n_envs: int = field(default=20, metadata={"help": "parallel environments"})
+    n_envs: int = field(default=16, metadata={"help": "parallel environments"})
     vec_env: str = field(default="dummy", metadata={
         "help": "'dummy' (all envs in this process; fastest on 2 cores) or 'subproc' (one process per env)"})
     # -- PPO ---------------------------------------------------------------------------------------------------
-    total_timesteps: int = field(default=10_000_000, metadata={"help": "environment steps in all"})
+    total_timesteps: int = field(default=3_000_000, metadata={"help": "environment steps in all"})
     n_steps: int = field(default=1024, metadata={"help": "steps per environment per rollout"})
-    batch_size: int = field(default=512, metadata={"help": "minibatch size"})
-    n_epochs: int = field(default=4, metadata={"help": "passes over each rollout"})
-    gamma: float = field(default=0.999, metadata={"help": "discount factor"})
-    gae_lambda: float = field(default=0.9, metadata={"help": "GAE lambda"})
+    batch_size: int = field(default=4096, metadata={"help": "minibatch size"})
+    n_epochs: int = field(default=10, metadata={"help": "passes over each rollout"})
+    gamma: float = field(default=0.99, metadata={"help": "discount factor"})
+    gae_lambda: float = field(default=0.95, metadata={"help": "GAE lambda"})
     clip_range: float = field(default=0.2, metadata={"help": "PPO clip range"})
-    ent_coef: float = field(default=0.01, metadata={"help": "entropy coefficient"})
+    ent_coef: float = field(default=0.0, metadata={"help": "entropy coefficient"})
     vf_coef: float = field(default=0.5, metadata={"help": "value-loss coefficient"})
     max_grad_norm: float = field(default=0.5, metadata={"help": "gradient-norm clip"})
-    learning_rate: float = field(default=1e-3, metadata={"help": "Adam learning rate (constant)"})
+    learning_rate: float = field(default=3e-4, metadata={"help": "Adam learning rate (constant)"})
+    log_std_init: float = field(default=-1.0, metadata={
+        "help": "initial log std of the Gaussian policy (SB3's log_std_init; -1: std 0.37 in action units)"})
     pi_layers: tuple[int, ...] = field(default=(312, 312, 312), metadata={"help": "policy MLP hidden widths"})
     vf_layers: tuple[int, ...] = field(default=(312, 312, 312), metadata={"help": "value MLP hidden widths"})
     activation_fn: str = field(default="tanh", metadata={"help": "MLP activation: 'tanh', 'relu' or 'elu'"})
@@ -100,15 +139,18 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         _check_types(self)
-        choices = {"action_transform": ACTION_TRANSFORMS, "obs_normalization": OBS_NORMALIZATIONS,
-                   "vec_env": VEC_ENVS, "reward": REWARDS, "activation_fn": ACTIVATIONS}
+        choices = {"preset": tuple(PRESETS), "action_transform": ACTION_TRANSFORMS,
+                   "obs_normalization": OBS_NORMALIZATIONS, "vec_env": VEC_ENVS, "reward": REWARDS,
+                   "activation_fn": ACTIVATIONS}
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"TrainConfig.{name} must be one of {list(allowed)}, got {getattr(self, name)!r}")
         for name in ("max_episode_steps", "n_envs", "total_timesteps", "n_steps", "batch_size", "n_epochs",
-                     "checkpoint_freq", "keep_checkpoints"):
+                     "checkpoint_freq", "keep_checkpoints", "demo_episodes", "bc_epochs"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.dagger_rounds < 0:
+            raise ValueError(f"TrainConfig.dagger_rounds must be >= 0, got {self.dagger_rounds}")
         if self.torch_threads < 0:
             raise ValueError(f"TrainConfig.torch_threads must be >= 0, got {self.torch_threads}")
         if self.batch_size > self.n_steps * self.n_envs:
@@ -117,7 +159,14 @@ class TrainConfig:
         for name in ("gamma", "gae_lambda"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"TrainConfig.{name} must be in [0, 1], got {getattr(self, name)}")
-        for name in ("clip_range", "learning_rate", "clip_obs"):
+        if self.demonstrations is not None:
+            from musclewalk.training.demonstrations import DEMONSTRATORS
+
+            kind = self.demonstrations.partition(":")[0]
+            if kind not in DEMONSTRATORS or ":" not in self.demonstrations:
+                raise ValueError(f"TrainConfig.demonstrations must be 'KIND:PATH' with KIND in {list(DEMONSTRATORS)}"
+                                 f", got {self.demonstrations!r}")
+        for name in ("clip_range", "learning_rate", "clip_obs", "bc_learning_rate"):
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"TrainConfig.{name} must be > 0, got {v}")
@@ -130,6 +179,30 @@ class TrainConfig:
         if self.encoder is not None and self.obs_normalization == "vecnormalize":
             raise ValueError("TrainConfig.obs_normalization 'vecnormalize' cannot be used with an encoder: the "
                              "encoder z-scores raw observations with its own statistics (use 'auto' or 'none')")
+
+    # -- presets -------------------------------------------------------------------------------------------------
+    @classmethod
+    def from_preset(cls, preset: str = "walk", **overrides: Any) -> TrainConfig:
+        """The config of ``preset`` (see :data:`PRESETS`) with ``overrides``; ``env_kwargs`` and ``reward_kwargs``
+        given there are merged into the preset's (key by key)."""
+        return cls.from_layers(preset, overrides, source="overrides")
+
+    @classmethod
+    def from_layers(cls, preset: str, *layers: Mapping[str, Any], source: str = "config") -> TrainConfig:
+        """The preset's fields, then each layer's on top (the JSON fields ``env_kwargs`` / ``reward_kwargs``
+        merged key by key), validated once at the end (so a layer may be incomplete on its own). A ``preset``
+        in a layer only renames the recorded preset."""
+        if preset not in PRESETS:
+            raise ValueError(f"unknown preset {preset!r}; presets: {sorted(PRESETS)}")
+        d = cls.from_dict(PRESETS[preset], source=f"preset {preset!r}").to_dict()
+        for layer in layers:
+            for k, v in layer.items():
+                d[k] = {**d[k], **v} if k in JSON_FIELDS and isinstance(v, Mapping) and k in d else v
+        return cls.from_dict(d, source=source)
+
+    def updated(self, values: Mapping[str, Any], *, source: str = "config") -> TrainConfig:
+        """A copy with ``values`` set (JSON fields merged key by key, as :meth:`from_layers`)."""
+        return TrainConfig.from_layers("walk", self.to_dict(), values, source=source)
 
     # -- derived -------------------------------------------------------------------------------------------------
     @property
@@ -252,12 +325,17 @@ def policy_kwargs(config: TrainConfig | Mapping[str, Any], encoder_dir: str | os
     act = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[get("activation_fn")]
     kw: dict[str, Any] = {"net_arch": {"pi": [int(x) for x in get("pi_layers")],
                                        "vf": [int(x) for x in get("vf_layers")]},
-                          "activation_fn": act}
+                          "activation_fn": act, "log_std_init": float(get("log_std_init"))}
     if encoder_dir is not None:
         from musclewalk.encoders.features import frozen_encoder_policy_kwargs
 
-        kw = frozen_encoder_policy_kwargs(str(encoder_dir), **kw)
+        phase = bool(dict(get("env_kwargs")).get("phase_observation", False))
+        kw = frozen_encoder_policy_kwargs(str(encoder_dir), passthrough=PHASE_SIZE if phase else 0, **kw)
     return kw
+
+
+#: Size of the env's ``phase`` block (``WalkConfig.phase_observation``): sin and cos.
+PHASE_SIZE = 2
 
 
 _DEFAULTS: dict[str, Any] = {f.name: (f.default if f.default is not dataclasses.MISSING else f.default_factory())

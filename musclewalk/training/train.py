@@ -134,8 +134,10 @@ def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
     env = make_env(config.env_id, config.effective_env_kwargs(), action_transform=config.action_transform)
     try:
         meta = json.loads((encoder_dir / "artifact.json").read_text())
-        layout = getattr(env.unwrapped, "observation_layout", None) if meta.get("layout") is not None else None
-        load_encoder(encoder_dir, expected_layout=layout, expected_input_dim=env.observation_space.shape[0])
+        # the encoder sees the physics' observation; a phase block (phase_observation) is joined to its code
+        encoded = env.unwrapped.physics.layout
+        layout = encoded if meta.get("layout") is not None else None
+        load_encoder(encoder_dir, expected_layout=layout, expected_input_dim=encoded.size)
     finally:
         env.close()
 
@@ -205,10 +207,54 @@ def _train(config: TrainConfig, run_dir: str | os.PathLike[str], restart: bool =
                     clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
                     max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs(cfg, encoder_dir),
                     tensorboard_log=str(run / TENSORBOARD_DIR), seed=cfg.seed, device=cfg.device, verbose=0)
+        if cfg.demonstrations is not None:
+            _clone(model, cfg, run, venv)
     except BaseException:
         venv.close()
         raise
     return _learn(model, cfg, run, 0, t0, plugin)
+
+
+def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
+    """Behaviour cloning and DAgger of the fresh ``model`` on the run's demonstrator; the aggregate of the
+    labels is kept in ``RUN/demonstrations.npz`` (a restart fits on it without collecting), the figures and wall
+    times in ``RUN/bc.json``."""
+    from musclewalk.training import demonstrations as demo
+
+    assert cfg.demonstrations is not None
+    _, params = demo.parse_demonstrator(cfg.demonstrations)
+    obs_dim, nu = int(venv.observation_space.shape[0]), int(venv.action_space.shape[0])
+    path = run / demo.DEMO_FILE
+
+    def collect(learner: Any = None, round_: int = 0) -> Any:
+        return demo.collect_reflex(params, cfg.env_id, cfg.effective_env_kwargs(),
+                                   action_transform=cfg.action_transform, episodes=cfg.demo_episodes,
+                                   max_steps=cfg.max_episode_steps, gamma=cfg.gamma,
+                                   seed=cfg.seed + 1000 * round_, learner=learner)
+
+    def fit(demos: Any) -> dict[str, Any]:
+        return demo.behaviour_clone(model, demos, epochs=cfg.bc_epochs, learning_rate=cfg.bc_learning_rate,
+                                    batch_size=cfg.batch_size, seed=cfg.seed)
+
+    t0 = time.perf_counter()
+    rounds: list[dict[str, Any]] = []
+    if path.is_file():
+        demos = demo.Demonstrations.load(path, obs_dim, nu)
+        rounds.append({"round": "cached", **fit(demos)})
+    else:
+        demos = collect()
+        rounds.append({"round": 0, "collect_wall_s": round(time.perf_counter() - t0, 2), **fit(demos)})
+        for r in range(1, cfg.dagger_rounds + 1):
+            t1 = time.perf_counter()
+            new = collect(demo.policy_actor(model), r)
+            learner = {"learner_mean_episode_steps": float(new.episode_lengths.mean()),
+                       "learner_mean_speed_m_s": float(new.speeds.mean()),
+                       "collect_wall_s": round(time.perf_counter() - t1, 2)}
+            demos = demo.concatenate([demos, new])
+            rounds.append({"round": r, **learner, **fit(demos)})
+        demos.save(path)
+    atomic_write_json(run / demo.BC_FILE, {"demonstrations": cfg.demonstrations, "samples": demos.n_steps,
+                                           "wall_s": round(time.perf_counter() - t0, 2), "rounds": rounds})
 
 
 def latest_state(run_dir: str | os.PathLike[str], config: TrainConfig) -> Path | None:

@@ -162,3 +162,20 @@ def test_real_walk_env(tmp_path):
     np.testing.assert_allclose(ext(torch.from_numpy(X)).numpy(), enc.encode(X), rtol=1e-5, atol=1e-5)
     assert np.isfinite(enc.encode(X)).all()
     env.close()
+
+
+def test_passthrough_entries_are_joined_to_the_code(artifacts, fitted, data):
+    """With the env's phase block (2 trailing entries) the encoder sees the first 296 and the phase is appended
+    unchanged: features (batch, 66 + 2)."""
+    box = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM + 2,), np.float32)
+    ext = FrozenEncoderExtractor(box, encoder_dir=str(artifacts["pca"]), expected_layout=LAYOUT, passthrough=2)
+    assert ext.features_dim == 68
+    phase = np.stack([np.sin(np.linspace(0, 6, len(data["test"]))), np.cos(np.linspace(0, 6, len(data["test"])))],
+                     axis=1).astype(np.float32)
+    out = ext(torch.from_numpy(np.hstack([data["test"], phase]))).numpy()
+    np.testing.assert_allclose(out[:, :66], fitted["pca"].encode(data["test"]), rtol=1e-6, atol=1e-6)
+    np.testing.assert_array_equal(out[:, 66:], phase)
+    with pytest.raises(EncoderMismatchError, match="296"):  # without the passthrough the sizes disagree
+        FrozenEncoderExtractor(box, encoder_dir=str(artifacts["pca"]))
+    kw = frozen_encoder_policy_kwargs(str(artifacts["pca"]), passthrough=2)
+    assert kw["features_extractor_kwargs"]["passthrough"] == 2

@@ -11,17 +11,57 @@ from musclewalk.training.config import TrainConfig, load_train_config, policy_kw
 from tests.training.conftest import tiny_config
 
 
-def test_defaults_are_the_study_table():
-    c = TrainConfig()
+def test_study_preset_is_the_study_table():
+    c = TrainConfig.from_preset("study")
     study = {  # Table 3.2, listed by hand
         "seed": 42, "n_envs": 20, "n_steps": 1024, "n_epochs": 4, "batch_size": 512, "gamma": 0.999,
         "gae_lambda": 0.9, "clip_range": 0.2, "ent_coef": 0.01, "learning_rate": 1e-3,
         "pi_layers": (312, 312, 312), "vf_layers": (312, 312, 312), "max_episode_steps": 1000,
+        "log_std_init": 0.0, "env_kwargs": {}, "preset": "study",
     }
     assert {k: getattr(c, k) for k in study} == study
     assert c.env_id == "musclewalk/Walk3D-v2" and c.vec_env == "dummy" and c.action_transform == "clip"
     assert c.reward == "imitation" and c.encoder is None and c.obs_normalization == "auto"
     assert policy_kwargs(c)["net_arch"] == {"pi": [312] * 3, "vf": [312] * 3}
+    assert policy_kwargs(c)["log_std_init"] == 0.0
+
+
+def test_defaults_are_the_walk_preset():
+    c = TrainConfig()
+    walk = {  # the locomotion recipe, listed by hand
+        "preset": "walk", "n_envs": 16, "n_steps": 1024, "n_epochs": 10, "batch_size": 4096, "gamma": 0.99,
+        "gae_lambda": 0.95, "clip_range": 0.2, "ent_coef": 0.0, "learning_rate": 3e-4, "log_std_init": -1.0,
+        "env_kwargs": {"init": "reference", "phase_observation": True},
+    }
+    assert {k: getattr(c, k) for k in walk} == walk
+    assert TrainConfig.from_preset("walk") == c
+    assert policy_kwargs(c)["log_std_init"] == -1.0
+    with pytest.raises(ValueError, match="preset.*'jog'"):
+        TrainConfig.from_preset("jog")
+    with pytest.raises(ValueError, match="preset"):
+        TrainConfig(preset="jog")
+
+
+def test_cli_preset_precedence_and_json_merging(tmp_path):
+    from musclewalk.cli import build_parser
+    from musclewalk.training.commands import config_from_args
+
+    parse = build_parser().parse_args
+    # options override the preset; --env-kwargs is merged into the preset's env_kwargs
+    cfg = config_from_args(parse(["act", "train", "--out", "x", "--gamma", "0.95",
+                                  "--env-kwargs", '{"target_velocity": 1.2}']))
+    assert cfg.preset == "walk" and cfg.gamma == 0.95 and cfg.n_epochs == 10
+    assert cfg.env_kwargs == {"init": "reference", "phase_observation": True, "target_velocity": 1.2}
+    cfg = config_from_args(parse(["act", "train", "--out", "x", "--preset", "study"]))
+    assert cfg == TrainConfig.from_preset("study")
+    # a file's preset applies when --preset is not given, its fields override the preset, options the file
+    f = tmp_path / "ppo.json"
+    f.write_text(json.dumps({"preset": "study", "n_epochs": 7, "env_kwargs": {"init": "reference"}}))
+    cfg = config_from_args(parse(["act", "train", "--out", "x", "--config", str(f), "--n-epochs", "8"]))
+    assert (cfg.preset, cfg.gamma, cfg.n_epochs, cfg.env_kwargs) == ("study", 0.999, 8, {"init": "reference"})
+    cfg = config_from_args(parse(["act", "train", "--out", "x", "--config", str(f), "--preset", "walk"]))
+    assert cfg.gamma == 0.99 and cfg.n_epochs == 7 and cfg.preset == "walk"
+    assert cfg.env_kwargs == {"init": "reference", "phase_observation": True}
 
 
 def test_resolution_of_normalisation_and_reward(tmp_path):

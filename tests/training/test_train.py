@@ -90,11 +90,14 @@ def test_frozen_encoder_run_is_self_contained(tmp_path, pca_dir):
     run = res.run_dir
     assert (run / "encoder" / "artifact.json").is_file() and not (run / "vecnormalize.pkl").exists()
     assert read_config(run)["obs_normalization"] == "none"
-    fresh = FrozenEncoderExtractor(gym.spaces.Box(-np.inf, np.inf, (296,), np.float32), str(pca_dir))
+    # the walk preset's phase observation: 296 entries to the encoder, the 2 phase entries joined to its code
+    assert read_config(run)["env_kwargs"]["phase_observation"] is True
+    fresh = FrozenEncoderExtractor(gym.spaces.Box(-np.inf, np.inf, (298,), np.float32), str(pca_dir),
+                                   passthrough=2)
     moved = shutil.move(str(run), str(tmp_path / "moved"))  # the run does not depend on its old place
     loaded = load_run(moved)
     ext = loaded.model.policy.features_extractor
-    assert isinstance(ext, FrozenEncoderExtractor) and ext.features_dim == 8
+    assert isinstance(ext, FrozenEncoderExtractor) and ext.features_dim == 8 + 2 and ext.passthrough == 2
     assert Path(ext.encoder_dir) == (Path(moved) / "encoder").resolve()
     assert not any(p.requires_grad for p in ext.parameters())
     want = fresh.state_dict()
@@ -175,7 +178,8 @@ def test_cli_end_to_end(tmp_path, capsys):
     assert main(args) == 0
     assert "128 steps" in capsys.readouterr().out
     cfg = read_config(run)
-    assert cfg["n_epochs"] == 1 and cfg["n_envs"] == 2 and cfg["env_kwargs"] == {"init": "reference"}
+    assert cfg["n_epochs"] == 1 and cfg["n_envs"] == 2
+    assert cfg["env_kwargs"] == {"init": "reference", "phase_observation": True}  # merged into the preset's
     assert cfg["encoder"] is None and cfg["pi_layers"] == [64, 64, 64] and cfg["progress_bar"] is True
     assert main(args) == 2 and "--resume" in capsys.readouterr().err  # refuses to overwrite a run
     assert main(["act", "train", "--resume", str(run), "--n-envs", "4"]) == 2

@@ -1,0 +1,70 @@
+"""WalkConfig.phase_observation (the reference phase in the observation) and max_tracking_rmse (early
+termination on tracking error)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import musclewalk.envs  # noqa: F401  (registers the ids)
+from musclewalk.envs.layout import PHASE_BLOCK
+
+ENV = "musclewalk/Walk2D-v2"
+
+
+def _roll(env, steps, seed=3):
+    obs, info = env.reset(seed=seed)
+    out, infos = [obs], [info]
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        obs, _, term, trunc, info = env.step(rng.uniform(0, 1, env.action_space.shape).astype(np.float32))
+        out.append(obs)
+        infos.append(info)
+        if term or trunc:
+            break
+    return np.array(out), infos
+
+
+def test_phase_block_is_sin_cos_of_the_reference_phase_and_leaves_the_rest_unchanged():
+    plain = gym.make(ENV, init="reference")
+    phased = gym.make(ENV, init="reference", phase_observation=True)
+    try:
+        L = phased.unwrapped.observation_layout
+        assert phased.observation_space.shape == (298,) and L[PHASE_BLOCK].slice == slice(296, 298)
+        assert phased.unwrapped.observation_structure[PHASE_BLOCK] == 2
+        assert L.names[:-1] == plain.unwrapped.observation_layout.names
+        a, _ = _roll(plain, 30)
+        b, infos = _roll(phased, 30)
+        np.testing.assert_array_equal(b[:, :296], a)  # same physics, same numbers
+        phase = np.array([i["phase"] for i in infos])
+        np.testing.assert_allclose(b[:, 296], np.sin(2 * math.pi * phase), atol=1e-6)
+        np.testing.assert_allclose(b[:, 297], np.cos(2 * math.pi * phase), atol=1e-6)
+        # the phase advances by dt / cycle_duration per step
+        u = phased.unwrapped
+        obs, _ = phased.reset(seed=0, options={"phase": 0.25})
+        assert obs[296] == pytest.approx(1.0, abs=1e-6) and obs[297] == pytest.approx(0.0, abs=1e-6)
+        obs, *_ = phased.step(np.zeros(22, np.float32))
+        step = 2 * math.pi * (0.25 + u.dt / u.reference.cycle_duration)
+        assert obs[296] == pytest.approx(math.sin(step), abs=1e-6)
+    finally:
+        plain.close()
+        phased.close()
+
+
+def test_max_tracking_rmse_terminates_when_the_pose_error_exceeds_it():
+    loose = gym.make(ENV, init="reference", max_tracking_rmse=10.0)
+    tight = gym.make(ENV, init="reference", max_tracking_rmse=1e-4)
+    try:
+        _, infos = _roll(loose, 20)
+        assert len(infos) == 21  # 10 rad: never
+        obs, info = tight.reset(seed=3)
+        _, _, term, trunc, info = tight.step(np.full(22, 0.5, np.float32))
+        assert math.sqrt(info["mse_pos"]) > 1e-4 and term and not trunc
+    finally:
+        loose.close()
+        tight.close()
+    with pytest.raises(ValueError, match="max_tracking_rmse"):
+        gym.make(ENV, max_tracking_rmse=-1.0)

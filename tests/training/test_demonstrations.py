@@ -1,0 +1,95 @@
+"""Demonstrations and behaviour cloning (musclewalk.training.demonstrations): hand-derived action inverses and
+returns, the file contract, and a tiny cloning run on the committed reflex walker."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from musclewalk.training import demonstrations as demo
+from musclewalk.training.run import ExcitationAction, make_env
+from tests.training.conftest import tiny_config
+
+REFLEX = "assets/controllers/reflex_2d_1.25_v2.json"
+
+
+def test_inverse_action_undoes_the_excitation_mapping():
+    u = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    np.testing.assert_allclose(demo.inverse_action(u, "clip"), [-1.0, -0.5, 0.0, 0.5, 1.0])
+    a = demo.inverse_action(u, "tanh")
+    assert a[3] == pytest.approx(math.atanh(0.5), rel=1e-6) and a[2] == 0.0
+    assert a[4] == pytest.approx(5.0, rel=1e-4) and a[0] == pytest.approx(-5.0, rel=1e-4)  # within the bound
+    env = make_env("musclewalk/Walk2D-v2", action_transform="tanh")
+    assert isinstance(env, ExcitationAction)
+    np.testing.assert_allclose(env.action(a[1:4]), u[1:4], atol=1e-6)
+    with pytest.raises(ValueError, match="transform"):
+        demo.inverse_action(u, "sigmoid")
+
+
+def test_discounted_returns_by_hand():
+    # G2 = 3, G1 = 2 + 0.5 * 3 = 3.5, G0 = 1 + 0.5 * 3.5 = 2.75
+    np.testing.assert_allclose(demo.discounted_returns(np.array([1.0, 2.0, 3.0]), 0.5), [2.75, 3.5, 3.0])
+
+
+def _demos(n_eps=2, steps=3, obs_dim=4, nu=2):
+    n = n_eps * steps
+    return demo.Demonstrations(np.arange(n * obs_dim, dtype=np.float32).reshape(n, obs_dim),
+                               np.zeros((n, nu), np.float32), np.ones(n, np.float32),
+                               np.full(n_eps, steps, np.int64), np.full(n_eps, 1.2))
+
+
+def test_demonstrations_file_round_trip_and_errors(tmp_path):
+    d = _demos()
+    path = d.save(tmp_path / "d.npz")
+    back = demo.Demonstrations.load(path, obs_dim=4, nu=2)
+    np.testing.assert_array_equal(back.observations, d.observations)
+    assert back.n_steps == 6 and not list(tmp_path.glob(".*"))  # no temp file left behind
+    with pytest.raises(ValueError, match=r"d\.npz.*entries, the env has 298"):
+        demo.Demonstrations.load(path, obs_dim=298)
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(path.read_bytes()[:100])
+    with pytest.raises(ValueError, match=r"cut\.npz"):
+        demo.Demonstrations.load(cut)
+    with pytest.raises(ValueError, match="episode_lengths"):
+        demo.Demonstrations(d.observations, d.actions[:5], d.returns, d.episode_lengths, d.speeds)
+
+
+def test_demonstrator_spec_is_checked(tmp_path):
+    with pytest.raises(ValueError, match="reflex:PATH"):
+        demo.parse_demonstrator("expert.json")
+    with pytest.raises(FileNotFoundError, match="no-such.json"):
+        demo.parse_demonstrator("reflex:no-such.json")
+    with pytest.raises(ValueError, match="demonstrations"):
+        tiny_config(demonstrations="expert:x.json")
+
+
+def test_cloning_fits_the_reflex_walker(tmp_path):
+    """A tiny run with demonstrations: the cached demonstrations answer the env's observations, cloning cuts the
+    action error, and the cloned policy's mean action is near the demonstrated one."""
+    from musclewalk.training.run import load_run
+    from musclewalk.training.train import train
+
+    cfg = tiny_config(env_id="musclewalk/Walk2D-v2", demonstrations=f"reflex:{REFLEX}", demo_episodes=2,
+                      max_episode_steps=40, bc_epochs=40, dagger_rounds=1, total_timesteps=64, checkpoint_freq=64,
+                      env_kwargs={"init": "reference", "phase_observation": True, "init_activation": 0.05})
+    run = train(cfg, tmp_path / "run").run_dir
+    bc = json.loads((run / demo.BC_FILE).read_text())
+    d = demo.Demonstrations.load(run / demo.DEMO_FILE, obs_dim=298, nu=22)
+    first, last = bc["rounds"][0], bc["rounds"][-1]
+    assert first["samples"] == 80 and first["episodes"] == 2 and len(bc["rounds"]) == 2  # cloning + 1 DAgger
+    assert first["action_mse_last"] < 0.25 * first["action_mse_first"]
+    assert bc["samples"] == d.n_steps == 80 + int(d.episode_lengths[2:].sum())
+    assert last["episodes"] == 4 and 1 <= last["learner_mean_episode_steps"] <= 40
+    assert np.all(d.actions >= -1) and np.all(d.actions <= 1)
+    # the demonstrations are the reflex controller's: replaying the first episode's actions reproduces it
+    env = make_env("musclewalk/Walk2D-v2", cfg.env_kwargs, max_episode_steps=40)
+    obs, _ = env.reset(seed=cfg.seed, options={"phase": 0.0})
+    np.testing.assert_allclose(obs, d.observations[0], rtol=0, atol=0)
+    for k in range(5):
+        obs, *_ = env.step(d.actions[k])
+    np.testing.assert_allclose(obs, d.observations[5], rtol=1e-5, atol=1e-5)
+    env.close()
+    assert load_run(run).model.num_timesteps == 64
