@@ -29,7 +29,7 @@ def _cmd_model_info(a: argparse.Namespace) -> int:
 def _cmd_model_render(a: argparse.Namespace) -> int:
     import mujoco
 
-    from musclewalk.model.assets import load_model
+    from musclewalk.model.assets import load_model, resolve_model
     from musclewalk.model.render import RenderingUnavailable, render_png
     from musclewalk.model.simulate import standing_state
 
@@ -37,7 +37,7 @@ def _cmd_model_render(a: argparse.Namespace) -> int:
     data = mujoco.MjData(model)
     standing_state(model, data)
     try:
-        print(render_png(model, data, a.out, camera=a.camera))
+        print(render_png(model, data, a.out, camera=a.camera, source=resolve_model(a.model), bones=a.bones))
     except RenderingUnavailable as exc:
         print(f"musclewalk model render: {exc}", file=sys.stderr)
         return 2
@@ -103,7 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     r = msub.add_parser("render", help="render the standing model to PNG (MUJOCO_GL=egl or osmesa)")
     r.add_argument("--model", default="gait14dof22musc", help="model name or MJCF path")
     r.add_argument("--out", default="model.png")
-    r.add_argument("--camera", default="side", choices=["side", "front"])
+    r.add_argument("--camera", default="follow", choices=["follow", "side", "front"],
+                   help="follow: close, from the right, tracking the body; side / front: the model's own, far")
+    r.add_argument("--bones", action=argparse.BooleanOptionalAction, default=True,
+                   help="draw OpenSim's bone meshes (--no-bones: the capsules of the physics model)")
     r.set_defaults(func=_cmd_model_render)
 
     d = sub.add_parser("demo", help="small end-to-end run on the embedded model and data")

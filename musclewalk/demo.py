@@ -10,14 +10,19 @@ resumes):
    latent plot (``see report``).
 2. learn to act: train PPO with the frozen AE in front of the policy, briefly (``act train``), evaluate it
    (``act evaluate``) and write the comparison report (``compare``).
+3. a model that walks: the committed reflex walker (:data:`WALKER_PARAMS`, ``musclewalk control run``) walks
+   ``walker_seconds`` on ``musclewalk/Walk2D-v2`` from the reference gait; its motion is written as
+   ``walker.mot`` and, where an OpenGL backend starts, as ``walker.gif`` (bones, muscles coloured by
+   activation, 25 frames per s of simulated time: every 4th control step), its gait metrics to ``walker.json``.
 
 The figures of so short a run say that the pipeline works end to end, not how well the methods do: the study
-trained for millions of steps.
+trained for millions of steps. Stage 3 shows what a tuned controller of the same model does.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -27,7 +32,7 @@ import numpy as np
 
 from musclewalk import __version__
 from musclewalk.configs import atomic_write_json, atomic_write_text
-from musclewalk.model.assets import MODELS, PASSIVE_DROP_CSV
+from musclewalk.model.assets import ASSETS_DIR, MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.mjcf_build import build_xml
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
@@ -35,6 +40,8 @@ from musclewalk.model.stepping import ThelenStepper
 from musclewalk.motion.mot import table_from_rollout, write_mot
 
 ENV_FOR_MODEL = {"gait14dof22musc": "musclewalk/Walk3D-v2", "gait14dof22musc_planar": "musclewalk/Walk2D-v2"}
+#: stage 3's walker: the reflex controller tuned for 1.25 m/s on musclewalk/Walk2D-v2 (assets/controllers/README.md)
+WALKER_PARAMS = ASSETS_DIR / "controllers" / "reflex_2d_1.25_v2.json"
 
 
 @dataclass(frozen=True)
@@ -56,7 +63,9 @@ class DemoConfig:
     eval_episodes: int = field(default=3, metadata={"help": "stage 2: evaluation episodes"})
     seed: int = field(default=0, metadata={"help": "seed of every stage"})
     torch_threads: int = field(default=1, metadata={"help": "torch threads (see musclewalk.threads)"})
-    phases: bool = field(default=True, metadata={"help": "run stages 1 and 2 (--no-phases: the model stage only)"})
+    phases: bool = field(default=True, metadata={"help": "run stages 1 and 2 (--no-phases: skip them)"})
+    walker: bool = field(default=True, metadata={"help": "run stage 3, the reflex walker (--no-walker: skip it)"})
+    walker_seconds: float = field(default=10.0, metadata={"help": "stage 3: seconds the reflex walker walks"})
 
 def run_demo(cfg: DemoConfig) -> Path:
     """Run the demo; returns the path of the report (Markdown)."""
@@ -71,6 +80,9 @@ def run_demo(cfg: DemoConfig) -> Path:
             see_lines, summary["phase1"] = _phase1(cfg, out)
             act_lines, summary["phase2"] = _phase2(cfg, out)
         lines += ["", "## Stage 1: learn to see", "", *see_lines, "", "## Stage 2: learn to act", "", *act_lines]
+    if cfg.walker:
+        walk_lines, summary["walker"] = _walker_stage(cfg, out)
+        lines += ["", "## Stage 3: a model that walks", "", *walk_lines]
     atomic_write_json(out / "summary.json", summary)
     report = out / "report.md"
     atomic_write_text(report, "\n".join(lines) + "\n")
@@ -196,3 +208,82 @@ def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
                "mean_cumulative_reward": ev["mean_cumulative_reward"],
                "cumulative_rmse_deg": ev["cumulative_rmse_deg"], "wall_s": round(wall, 1)}
     return lines, summary
+
+
+def _walker_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+    """Stage 3: :data:`WALKER_PARAMS` walks ``cfg.walker_seconds`` from the reference gait at phase 0; writes
+    ``walker.mot``, ``walker.gif`` (where a GL backend starts) and ``walker.json`` (last: the stage is done)."""
+    marker = out / "walker.json"
+    if marker.is_file() and (out / "walker.mot").is_file():
+        done = json.loads(marker.read_text())
+        if done.get("seconds") == cfg.walker_seconds and (done["gif"] is None or (out / "walker.gif").is_file()):
+            return _walker_lines(done), done
+    from musclewalk.control.gait import gait_metrics, load_controller, record, reference_cycles
+    from musclewalk.evaluation.render import write_animation
+    from musclewalk.model.render import RenderingUnavailable
+
+    if cfg.walker_seconds <= 0:
+        raise ValueError(f"walker_seconds must be > 0 s, got {cfg.walker_seconds}")
+    t0 = time.perf_counter()
+    ctrl = load_controller(WALKER_PARAMS)
+    frames: list[np.ndarray] | None = []
+    gif_skipped = None
+    try:
+        r, extra = record(ctrl, cfg.walker_seconds, 0.0, frames)
+    except RenderingUnavailable as exc:  # raised at the first frame, before any stepping: run it unrendered
+        frames, gif_skipped = None, str(exc)
+        r, extra = record(ctrl, cfg.walker_seconds, 0.0)
+    m, _ = gait_metrics(r, extra, reference_cycles(ctrl))
+    r.write_mot(out / "walker.mot", name="reflex walker")
+    gif = None
+    if frames:
+        fps = 25.0  # record() keeps every 4th control step of 0.01 s: real-time playback
+        write_animation(frames, out / "walker.gif", fps=fps)
+        gif = {"file": "walker.gif", "frames": len(frames), "fps": fps}
+    x = r.coordinate("pelvis_tx")
+    metrics = {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in m.items()}
+    done = {"params": f"assets/controllers/{WALKER_PARAMS.name}", "env_id": ctrl.env_id,
+            "env_kwargs": ctrl.env_kwargs, "seconds": cfg.walker_seconds,
+            "distance_m": float(x[-1] - x[0]), "duration_s": r.duration, "speed_m_s": m["speed"],
+            "fell": m["fell"], "mot": "walker.mot", "gif": gif, "gif_skipped": gif_skipped,
+            "metrics": metrics, "wall_s": round(time.perf_counter() - t0, 1)}
+    atomic_write_json(marker, done)
+    return _walker_lines(done), done
+
+
+def _walker_lines(w: dict) -> list[str]:
+    """The report's stage 3 paragraph from ``walker.json``'s content."""
+    m = w["metrics"]
+
+    def f(key: str, nd: int = 2) -> str:
+        a, b = m.get(f"{key}_r"), m.get(f"{key}_l")
+        return " / ".join("n/a" if v is None else f"{v:.{nd}f}" for v in (a, b))
+
+    end = "fell" if w["fell"] else "did not fall"
+    lines = [f"The reflex controller `{w['params']}` (Song & Geyer-style reflexes, tuned by CMA-ES; "
+             f"`musclewalk control run`) on `{w['env_id']}` (planar model, 22 Thelen muscles), started from the "
+             f"reference gait at phase 0: it walked {w['distance_m']:.2f} m in {w['duration_s']:.2f} s "
+             f"({w['speed_m_s']:.2f} m/s) and {end}; {w['wall_s']:.0f} s wall.", "",
+             "| metric | right / left |", "|---|---|",
+             f"| heel strikes | {m['strikes_r']} / {m['strikes_l']} |",
+             f"| stride time (s) | {f('stride_time')} |",
+             f"| stride length (m) | {f('stride_length')} |",
+             f"| stance fraction (human about 0.60) | {f('stance_fraction')} |",
+             f"| peak knee flexion in swing (deg) | {f('knee_swing_peak', 1)} |",
+             f"| strikes heel first | {f('heel_strike_first')} |",
+             f"| knee angle RMSE vs the human cycle (deg) | {f('rmse_knee_angle', 1)} |", "",
+             f"Step symmetry index {_num(m['symmetry_index'], 3)}, trunk lean {_num(m['trunk_lean_mean'], 1)} deg "
+             f"mean ({_num(m['trunk_lean_peak'], 1)} peak).", ""]
+    files = ("Files: `walker.mot` (open it in the OpenSim GUI on `gait14dof22musc_planar_20170320.osim`), "
+             "`walker.json` (all metrics)")
+    if w["gif"] is not None:
+        files += (f", `walker.gif` ({w['gif']['frames']} frames at {w['gif']['fps']:g} fps: bones, muscles blue at "
+                  "rest to red when fully active, a camera following from the right).")
+        lines += [files, "", "![the reflex walker](walker.gif)"]
+    else:
+        lines += [files + f". `walker.gif` was skipped: {w['gif_skipped']}"]
+    return lines
+
+
+def _num(v: float | None, nd: int) -> str:
+    return "n/a" if v is None else f"{v:.{nd}f}"

@@ -67,8 +67,11 @@ class _PhaseStart(gym.Wrapper):  # type: ignore[type-arg]
         return self.env.reset(seed=seed, options={"phase": self.phase, **(options or {})})
 
 
-def _controller(params: str | os.PathLike[str] | ReflexParams, env: str | None,
-                init_activation: float | None) -> ReflexController:
+def load_controller(params: str | os.PathLike[str] | ReflexParams, env: str | None = None,
+                    init_activation: float | None = None) -> ReflexController:
+    """The controller of a parameter file (or :class:`ReflexParams`) on ``env`` (default: the file's ``env_id``),
+    starting from the reference gait (``init='reference'``, then the file's ``env_kwargs``), with
+    ``init_activation`` overriding the file's activation at reset."""
     p = params if isinstance(params, ReflexParams) else ReflexParams.load(params)
     kw = {"init": "reference", **p.env_kwargs}
     if init_activation is not None:
@@ -212,7 +215,7 @@ def run_controller(params: str | os.PathLike[str] | ReflexParams, *, seconds: fl
                    phase: float = 0.0, env: str | None = None, mot: str | None = None, gif: str | None = None,
                    init_activation: float | None = None) -> Rollout:
     """One episode; optionally the ``.mot`` (OpenSim, degrees) and a GIF (25 fps; needs a GL backend)."""
-    ctrl = _controller(params, env, init_activation)
+    ctrl = load_controller(params, env, init_activation)
     frames: list[Any] | None = [] if gif else None
     r, _ = record(ctrl, seconds or _default_seconds(ctrl), phase, frames)
     if mot:
@@ -230,7 +233,7 @@ def evaluate_params(params: str | os.PathLike[str] | ReflexParams, *, seconds: f
                     ) -> dict[str, Any]:
     """Gait metrics over one episode per start phase; with ``out``: evaluation.json / .md, gait_cycles.png and
     each episode's ``.mot``."""
-    ctrl = _controller(params, env, init_activation)
+    ctrl = load_controller(params, env, init_activation)
     secs = seconds or _default_seconds(ctrl)
     ref = reference_cycles(ctrl)
     episodes, cycles = [], []

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import mujoco
@@ -17,11 +17,14 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from musclewalk.envs.config import WalkConfig
-from musclewalk.envs.layout import ObservationLayout
+from musclewalk.envs.layout import ObservationLayout, with_phase
 from musclewalk.envs.physics import WalkPhysics, instrument
 from musclewalk.envs.rewards import goal_reward, imitation_reward, tracking_errors
 from musclewalk.model.assets import resolve_model
 from musclewalk.motion.reference import ReferenceMotion, load_default, load_treadmill
+
+if TYPE_CHECKING:
+    from musclewalk.model.visuals import BodyRenderer
 
 FloatArray = NDArray[np.float64]
 
@@ -90,6 +93,10 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     | 290:293 | foot_l_force          | 3    | N          | ground reaction force on calcn_l + toes_l       |
     | 293:296 | foot_l_torque         | 3    | N m        | its moment about the whole-body centre of mass  |
 
+    With ``phase_observation=True`` the vector has 298 entries: a block ``phase`` (298 = 296 + 2, unitless)
+    holds ``sin(2 pi phase)`` and ``cos(2 pi phase)`` of the reference phase the imitation reward compares
+    against (the reward depends on it; without it the policy must infer it).
+
     Bodies, in order: pelvis, femur_r, tibia_r, talus_r, calcn_r, toes_r, femur_l, tibia_l, talus_l, calcn_l,
     toes_l, torso, head. Coordinates, in order: pelvis_tilt, pelvis_list, pelvis_rotation, pelvis_tx, pelvis_ty,
     pelvis_tz, hip_flexion_r, hip_adduction_r, hip_rotation_r, knee_angle_r, ankle_angle_r, then the left leg,
@@ -122,8 +129,9 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     and their speeds. ``reset(options={"phase": p})`` fixes the phase.
 
     ## Episode end
-    Terminated when the pelvis origin is below ``min_pelvis_height`` (0.6 m). Truncated by gymnasium's
-    ``TimeLimit`` after ``max_episode_steps`` (registered default 1000 = 10 s;
+    Terminated when the pelvis origin is below ``min_pelvis_height`` (0.6 m), or, with ``max_tracking_rmse``
+    set, when the RMS position error of the tracked coordinates exceeds it (rad; early termination).
+    Truncated by gymnasium's ``TimeLimit`` after ``max_episode_steps`` (registered default 1000 = 10 s;
     ``gymnasium.make(id, max_episode_steps=N)`` changes it), or at once with ``info["sim_unstable"] = True``
     if the physics blows up (MuJoCo's bad qpos / qvel / qacc warnings), so a training run does not crash.
 
@@ -171,18 +179,19 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._vx = L.index("joint_vel", "pelvis_tx")
         self._vz = L.index("joint_vel", "pelvis_tz")
         self.muscles = p.muscles
-        self.observation_layout: ObservationLayout = p.layout
-        self.observation_structure = p.layout.structure()
+        self.observation_layout: ObservationLayout = with_phase(p.layout) if cfg.phase_observation else p.layout
+        self.observation_structure = self.observation_layout.structure()
         nu = model.nu
         self._action_shape = (nu,)
         self.action_space = spaces.Box(0.0, 1.0, (nu,), np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (p.layout.size,), np.float32)
+        self._obs_size = self.observation_layout.size
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self._obs_size,), np.float32)
         self._ref_pos = np.zeros((_REFERENCE_CHUNK, len(self.tracked_coordinates)))
         self._ref_vel = np.zeros_like(self._ref_pos)
         self._phase0 = 0.0
         self._steps = 0
-        self._last_obs = np.zeros(p.layout.size, dtype=np.float32)
-        self._renderer: mujoco.Renderer | None = None
+        self._last_obs = np.zeros(self._obs_size, dtype=np.float32)
+        self._renderer: BodyRenderer | None = None  # created by the first render()
 
     # -- gymnasium API ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -216,7 +225,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._ref_pos = ref_pos[:, self._track_ref]
         self._ref_vel = ref_vel[:, self._track_ref]
         self._steps = 0
-        obs = p.observation(cfg.absolute_positions).astype(np.float32)
+        obs = self._observation(p.observation(cfg.absolute_positions))
         self._last_obs = obs
         return obs, {"phase": phase, "time": 0.0, "pelvis_height": p.pelvis_height()}
 
@@ -229,23 +238,30 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         blew_up = p.step(a, self.n_substeps)
         self._steps += 1
         obs64 = p.observation(self.config.absolute_positions)
-        obs = obs64.astype(np.float32)
+        obs = self._observation(obs64)
         if blew_up or not math.isfinite(np.dot(obs64, obs64)):
             info = {"sim_unstable": True, "time": self._steps * self.dt, "phase": self._phase(),
                     "reward_imitation": 0.0, "reward_goal": 0.0, "reward_effort": 0.0}
             return self._last_obs.copy(), 0.0, False, True, info
         self._last_obs = obs
         reward, info = self.reward_terms(obs64)
-        terminated = info["pelvis_height"] < self.config.min_pelvis_height
+        cfg = self.config
+        terminated = info["pelvis_height"] < cfg.min_pelvis_height
+        if cfg.max_tracking_rmse is not None and info["mse_pos"] > cfg.max_tracking_rmse ** 2:
+            terminated = True
         return obs, reward, terminated, False, info
 
     def render(self) -> NDArray[np.uint8] | None:
+        """With ``render_mode='rgb_array'``: the current state, 480 x 640 RGB (uint8), with bone meshes and
+        muscles coloured by activation, from a camera that follows the body from the right
+        (:class:`musclewalk.model.visuals.BodyRenderer`, its own copy of the model: the physics is only read)."""
         if self.render_mode != "rgb_array":
             return None
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.physics.model, height=480, width=640)
-        self._renderer.update_scene(self.physics.data, camera="side")
-        return self._renderer.render()
+            from musclewalk.model.visuals import BodyRenderer
+
+            self._renderer = BodyRenderer(resolve_model(self.config.model), width=640, height=480)
+        return self._renderer.render(self.physics.model, self.physics.data)
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -253,6 +269,19 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self._renderer = None
 
     # -- task --------------------------------------------------------------------------------------------
+    def _observation(self, obs64: FloatArray) -> NDArray[np.float32]:
+        """The env's float32 observation from the physics' float64 one (shape ``(296,)``): a copy, with the
+        phase block appended when ``phase_observation``."""
+        if not self.config.phase_observation:
+            return obs64.astype(np.float32)
+        out = np.empty(self._obs_size, dtype=np.float32)
+        n = obs64.shape[0]
+        out[:n] = obs64
+        angle = 2.0 * math.pi * self._phase()
+        out[n] = math.sin(angle)
+        out[n + 1] = math.cos(angle)
+        return out
+
     def _phase(self) -> float:
         return (self._phase0 + self._steps * self.dt / self.reference.cycle_duration) % 1.0
 

@@ -54,7 +54,11 @@ DEFINITIONS: dict[str, str] = {
     "stance_fraction": "per foot, share of time with vertical GRF above the threshold between its first and last "
                        "heel strike (NaN with < 2 strikes), mean over episodes that have one; human walking: ~0.60",
     "step_symmetry_index": "2 |T_r - T_l| / (T_r + T_l) of the mean right and left step times (0 = symmetric)",
+    "speed_m_s": "forward pelvis displacement (pelvis_tx) over the episode / its duration, m/s",
+    "walking_10s": "episodes that last the full time limit of at least 10 s without a fall, at 1.2 +- 0.2 m/s",
 }
+#: The walking criterion of ``walking_10s``: the speed band (m/s) and the shortest duration (s).
+WALK_SPEED_M_S, WALK_DURATION_S = (1.0, 1.4), 10.0
 
 
 def run_label(run_dir: str | os.PathLike[str], config: dict[str, Any] | None = None) -> str:
@@ -105,8 +109,13 @@ def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
     steps = slice(1, None) if r.n_steps >= 1 else slice(None)
     per = per_dof_rmse(r.free_coordinates, q[steps], ref[steps], displacements=False)
     strikes = {s: heel_strikes_from_grf(r.time, r.vertical_grf(s), grf_threshold) for s in "rl"}
+    tx = r.coordinate_names.index("pelvis_tx")
+    speed = float((r.coordinates[-1, tx] - r.coordinates[0, tx]) / r.duration) if r.duration > 0 else float("nan")
+    walks = (not r.terminated and not r.sim_unstable and r.duration >= WALK_DURATION_S - 1e-9
+             and WALK_SPEED_M_S[0] <= speed <= WALK_SPEED_M_S[1])
     return {
         "seed": r.seed, "steps": r.n_steps, "duration_s": r.duration, "total_reward": r.total_reward,
+        "speed_m_s": speed, "walks_10s": bool(walks),
         "terminated": r.terminated, "truncated": r.truncated, "sim_unstable": r.sim_unstable,
         "rmse_per_dof": per, "cumulative_rmse_deg": cumulative_rmse_deg(per),
         "activation_sum": mean_bilateral(r.muscles, r.activation[steps], TABLE_MUSCLES),
@@ -151,6 +160,8 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "heel_strikes_l": [len(e["heel_strikes_l"]) for e in episodes],
         **{k: _nanmean([e[k] for e in episodes]) for k in ("stance_fraction_r", "stance_fraction_l",
                                                              "step_symmetry_index")},
+        "mean_speed_m_s": _nanmean([e["speed_m_s"] for e in episodes]),
+        "walking_10s": int(sum(e["walks_10s"] for e in episodes)),
         "walking_episodes": int(sum(len(e["heel_strikes_r"]) >= 2 or len(e["heel_strikes_l"]) >= 2
                                     for e in episodes)),
     }
@@ -228,7 +239,12 @@ def evaluation_markdown(ev: dict[str, Any]) -> str:
              f"± {_f(ev['std_episode_duration_s'])} |",
              f"| mean cumulative reward | {_f(ev['mean_cumulative_reward'])} ± {_f(ev['std_cumulative_reward'])} |",
              f"| cumulative RMSE (deg, sum over rotational DoF) | {_f(ev['cumulative_rmse_deg'])} |",
-             f"| episodes with >= 2 heel strikes of one foot | {ev['walking_episodes']} / {ev['episodes']} |", "",
+             f"| episodes with >= 2 heel strikes of one foot | {ev['walking_episodes']} / {ev['episodes']} |",
+             f"| mean forward speed (m/s) | {_f(ev.get('mean_speed_m_s', float('nan')))} |",
+             f"| episodes walking 10 s at 1.2 ± 0.2 m/s | {ev.get('walking_10s', 'n/a')} / {ev['episodes']} |",
+             f"| stance fraction r / l (human ~0.60) | {_f(ev['stance_fraction_r'])} / "
+             f"{_f(ev['stance_fraction_l'])} |",
+             f"| step symmetry index | {_f(ev['step_symmetry_index'], 3)} |", "",
              "## Per-DoF RMSE against the reference (Table 4.2)", "", "| coordinate | RMSE | unit |", "|---|---|---|"]
     for c, v in ev["rmse_per_dof"].items():
         lines.append(f"| {c} | {_f(v, 3)} | {ev['rmse_units'][c]} |")
@@ -238,11 +254,12 @@ def evaluation_markdown(ev: dict[str, Any]) -> str:
         lines.append(f"| {m} | {_f(ev['activation_sum'][m], 3)} | {_f(ev['fiber_force_sum_N'][m], 1)} |")
     lines += ["", "## Reward terms (mean per step)", "", "| term | value |", "|---|---|"]
     lines += [f"| {k} | {_f(v, 4)} |" for k, v in ev["reward_terms_per_step"].items()]
-    lines += ["", "## Episodes", "", "| # | seed | steps | duration (s) | reward | cum. RMSE (deg) | heel strikes r/l "
-              "| end | files |", "|---|---|---|---|---|---|---|---|---|"]
+    lines += ["", "## Episodes", "", "| # | seed | steps | duration (s) | speed (m/s) | reward | cum. RMSE (deg) "
+              "| heel strikes r/l | end | files |", "|---|---|---|---|---|---|---|---|---|---|"]
     for i, e in enumerate(ev["episode_list"]):
         end = "unstable" if e["sim_unstable"] else "fell" if e["terminated"] else "time limit"
-        lines.append(f"| {i} | {e['seed']} | {e['steps']} | {_f(e['duration_s'])} | {_f(e['total_reward'])} | "
+        lines.append(f"| {i} | {e['seed']} | {e['steps']} | {_f(e['duration_s'])} | "
+                     f"{_f(e.get('speed_m_s', float('nan')))} | {_f(e['total_reward'])} | "
                      f"{_f(e['cumulative_rmse_deg'])} | {len(e['heel_strikes_r'])}/{len(e['heel_strikes_l'])} | "
                      f"{end} | `{e['files']['mot']}`, `{e['files']['npz']}` |")
     lines += ["", "## Definitions", ""] + [f"- **{k}**: {v}" for k, v in ev["definitions"].items()]
