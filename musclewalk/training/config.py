@@ -101,8 +101,9 @@ class TrainConfig:
                 "musclewalk control, e.g. assets/controllers/reflex_2d_1.25_v2.json); none: from scratch"})
     demo_episodes: int = field(default=16, metadata={
         "help": "demonstration episodes (from reference phases spread over the cycle, max_episode_steps each)"})
-    dagger_rounds: int = field(default=3, metadata={
-        "help": "DAgger rounds after cloning: the policy walks demo_episodes episodes, the demonstrator labels them"})
+    dagger_rounds: int = field(default=6, metadata={
+        "help": "DAgger rounds after cloning: the policy walks demo_episodes episodes (with its exploration noise), "
+                "the demonstrator labels them"})
     bc_epochs: int = field(default=30, metadata={"help": "behaviour-cloning passes over the demonstrations"})
     bc_learning_rate: float = field(default=1e-3, metadata={"help": "behaviour-cloning Adam learning rate"})
     # -- vectorisation ---------------------------------------------------------------------------------------

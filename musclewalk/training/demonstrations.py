@@ -12,8 +12,10 @@ included, and its action mapping), then fits the fresh policy to it before PPO s
 
 Then ``dagger_rounds`` rounds of DAgger (Ross et al. 2011): the cloned policy walks, the controller labels the
 states it visits, and the policy is fitted again on all the labels so far, which removes most of plain cloning's
-compounding error. The aggregate is cached in ``RUN/demonstrations.npz`` (a restarted run fits on it without
-collecting again) and the cloning's figures are written to ``RUN/bc.json``.
+compounding error. The learner acts with its exploration noise (the policy's initial std) during these rounds,
+so the labels also cover the perturbed states PPO's sampling will visit (as DART, Laskey et al. 2017). The
+aggregate is cached in ``RUN/demonstrations.npz`` (a restarted run fits on it without collecting again) and the
+cloning's figures are written to ``RUN/bc.json``.
 """
 
 from __future__ import annotations
@@ -185,15 +187,17 @@ def concatenate(parts: Sequence[Demonstrations]) -> Demonstrations:
                             ("observations", "actions", "returns", "episode_lengths", "speeds")))
 
 
-def policy_actor(model: Any) -> Callable[[NDArray[np.float32]], NDArray[np.float32]]:
-    """Raw observation -> ``model``'s deterministic action (normalised first where the run uses VecNormalize)."""
+def policy_actor(model: Any, deterministic: bool = True) -> Callable[[NDArray[np.float32]], NDArray[np.float32]]:
+    """Raw observation -> ``model``'s action (normalised first where the run uses VecNormalize); with
+    ``deterministic=False`` a sample with the policy's exploration noise."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     venv = model.get_env()
     norm = venv.normalize_obs if isinstance(venv, VecNormalize) else (lambda o: o)
 
     def act(obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        a, _ = model.predict(norm(np.asarray(obs, dtype=np.float64)[None]).astype(np.float32), deterministic=True)
+        a, _ = model.predict(norm(np.asarray(obs, dtype=np.float64)[None]).astype(np.float32),
+                             deterministic=deterministic)
         return np.asarray(a[0], dtype=np.float32)
 
     return act

@@ -31,6 +31,7 @@ from musclewalk.training.run import (
     CONFIG_FILE,
     ENCODER_DIR,
     MODEL_FILE,
+    MONITOR_DIR,
     TENSORBOARD_DIR,
     VERSIONS_FILE,
     checkpoints,
@@ -191,28 +192,46 @@ def _train(config: TrainConfig, run_dir: str | os.PathLike[str], restart: bool =
     run = Path(run_dir)
     if not restart and _is_run(run):
         raise ValueError(f"{run} already holds a run; continue it with --resume {run} or choose another --out")
+    created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
     cfg = config.resolved()
-    encoder_dir = None
-    if cfg.encoder is not None:
-        encoder_dir = copy_encoder(cfg.encoder, run).resolve()
-        check_encoder(encoder_dir, cfg)
-    atomic_write_json(run / CONFIG_FILE, cfg.to_dict())
-    atomic_write_json(run / VERSIONS_FILE, versions(cfg.env_id))
-    plugin = reward_plugin(cfg, run)
-    venv = build_training_env(cfg, run, seed=cfg.seed, plugin=plugin)
+    venv = None
     try:
+        encoder_dir = None
+        if cfg.encoder is not None:
+            encoder_dir = copy_encoder(cfg.encoder, run).resolve()
+            check_encoder(encoder_dir, cfg)
+        plugin = reward_plugin(cfg, run)
+        venv = build_training_env(cfg, run, seed=cfg.seed, plugin=plugin)
         model = PPO("MlpPolicy", venv, learning_rate=cfg.learning_rate, n_steps=cfg.n_steps,
                     batch_size=cfg.batch_size, n_epochs=cfg.n_epochs, gamma=cfg.gamma, gae_lambda=cfg.gae_lambda,
                     clip_range=cfg.clip_range, ent_coef=cfg.ent_coef, vf_coef=cfg.vf_coef,
                     max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs(cfg, encoder_dir),
                     tensorboard_log=str(run / TENSORBOARD_DIR), seed=cfg.seed, device=cfg.device, verbose=0)
+        # from here on the folder is a run: a kill leaves config.json, and --resume starts it again
+        atomic_write_json(run / CONFIG_FILE, cfg.to_dict())
+        atomic_write_json(run / VERSIONS_FILE, versions(cfg.env_id))
         if cfg.demonstrations is not None:
             _clone(model, cfg, run, venv)
     except BaseException:
-        venv.close()
+        if venv is not None:
+            venv.close()
+        if not restart:
+            _discard_start(run, created)
         raise
     return _learn(model, cfg, run, 0, t0, plugin)
+
+
+def _discard_start(run: Path, created: bool) -> None:
+    """Undo a start that failed before learning: the folder if this call created it, else what it wrote, so a
+    re-run with the same ``--out`` is not refused."""
+    if created:
+        shutil.rmtree(run, ignore_errors=True)
+        return
+    for name in (CONFIG_FILE, VERSIONS_FILE):
+        (run / name).unlink(missing_ok=True)
+    for name in (TENSORBOARD_DIR, MONITOR_DIR):
+        shutil.rmtree(run / name, ignore_errors=True)
 
 
 def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
@@ -246,7 +265,7 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
         rounds.append({"round": 0, "collect_wall_s": round(time.perf_counter() - t0, 2), **fit(demos)})
         for r in range(1, cfg.dagger_rounds + 1):
             t1 = time.perf_counter()
-            new = collect(demo.policy_actor(model), r)
+            new = collect(demo.policy_actor(model, deterministic=False), r)
             learner = {"learner_mean_episode_steps": float(new.episode_lengths.mean()),
                        "learner_mean_speed_m_s": float(new.speeds.mean()),
                        "collect_wall_s": round(time.perf_counter() - t1, 2)}

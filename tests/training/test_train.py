@@ -14,6 +14,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 from stable_baselines3.common.vec_env import VecEnvWrapper
 from torch import nn
@@ -253,3 +254,17 @@ def test_amp_reward_trains_and_resumes(tmp_path):
     assert any(t.startswith("amp/") for t in tags) and "reward_terms/goal" in tags
     (run / "model.zip").unlink()
     assert resume(run).num_timesteps == 192
+
+
+def test_a_failed_start_leaves_nothing_that_blocks_a_re_run(tmp_path):
+    run = tmp_path / "run"
+    with pytest.raises(ValueError, match="init"):
+        train(tiny_config(env_kwargs={"init": "sideways"}), run)
+    assert not run.exists()  # the folder it created is gone
+    run.mkdir()
+    (run / "notes.txt").write_text("mine")
+    with pytest.raises(ValueError, match="init"):
+        train(tiny_config(env_kwargs={"init": "sideways"}), run)
+    assert sorted(p.name for p in run.iterdir()) == ["notes.txt"]  # a user's folder keeps only its own files
+    res = train(tiny_config(total_timesteps=64, checkpoint_freq=64), run)
+    assert res.num_timesteps == 64 and (run / "config.json").is_file()
