@@ -58,6 +58,12 @@ def test_evaluate_end_to_end(tiny_run: Path, tmp_path: Path, capsys: pytest.Capt
     np.testing.assert_allclose(np.mean(r.activation[1:, r.muscles.index("soleus_r")]
                                        + r.activation[1:, r.muscles.index("soleus_l")]),
                                ev["episode_list"][0]["activation_sum"]["soleus"])
+    # speed: the pelvis' forward displacement over the duration, recomputed from the recording
+    e0 = ev["episode_list"][0]
+    tx = r.coordinate("pelvis_tx")
+    assert e0["speed_m_s"] == pytest.approx((tx[-1] - tx[0]) / (r.n_steps * ev["control_dt_s"]))
+    assert e0["walks_10s"] is False and ev["walking_10s"] == 0  # a 40-step episode is no 10 s walk
+    assert ev["mean_speed_m_s"] == pytest.approx(np.mean([e["speed_m_s"] for e in ev["episode_list"]]))
     mot = read_mot(out / ev["episode_list"][0]["files"]["mot"])
     assert mot.in_degrees and mot.n_rows == r.coordinates.shape[0]
     np.testing.assert_allclose(mot.column("knee_angle_r"), np.rad2deg(r.coordinate("knee_angle_r")))
