@@ -69,12 +69,17 @@ LOG_COLUMNS = ("generation", "episodes", "wall_min", "best_cost", "best_duration
                "gen_best_duration_s", "gen_best_speed", "gen_median_cost", "sigma")
 
 
+#: The version ``--env Walk2D`` / ``Walk3D`` means (the environments' current one, OpenSim's muscles).
+CURRENT_VERSION = "v2"
+
+
 def env_id_for(env: str) -> str:
-    """``Walk2D`` / ``Walk3D`` (v1) or a full id (``musclewalk/Walk3D-v2``) to a registered id."""
+    """``Walk2D`` / ``Walk3D`` (the current version, v2) or a full id (``musclewalk/Walk3D-v1``) to a registered
+    id."""
     if "/" in env:
         return env
     if env in ("Walk2D", "Walk3D"):
-        return f"musclewalk/{env}-v1"
+        return f"musclewalk/{env}-{CURRENT_VERSION}"
     if env.startswith(("Walk2D-", "Walk3D-")):
         return f"musclewalk/{env}"
     raise ValueError(f"--env must be Walk2D, Walk3D or an env id (musclewalk/Walk3D-v1), got {env!r}")
@@ -85,7 +90,7 @@ class OptimizeConfig:
     """``musclewalk control optimize``: one CMA-ES run (single source of defaults and CLI help)."""
 
     env: str = field(default="Walk2D", metadata={
-        "help": "Walk2D or Walk3D (the v1 envs) or a full env id such as musclewalk/Walk3D-v2"})
+        "help": "Walk2D or Walk3D (the current v2 envs) or a full env id such as musclewalk/Walk3D-v1"})
     speed: float = field(default=1.25, metadata={"help": "target mean forward speed (m/s)"})
     seed: int = field(default=0, metadata={"help": "CMA-ES seed (numpy's global RNG; episodes are deterministic)"})
     init_params: str | None = field(default=None, metadata={

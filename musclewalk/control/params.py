@@ -249,7 +249,8 @@ class ReflexParams:
 
 
 def default_env_id(dimension: int) -> str:
-    return {2: "musclewalk/Walk2D-v1", 3: "musclewalk/Walk3D-v1"}[dimension]
+    """The current env of a ``dimension``-D controller (v2: OpenSim's Thelen2003 muscles)."""
+    return {2: "musclewalk/Walk2D-v2", 3: "musclewalk/Walk3D-v2"}[dimension]
 
 
 def extend(params: ReflexParams, dimension: int) -> FloatArray:

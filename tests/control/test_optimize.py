@@ -31,7 +31,7 @@ def record(n=400, dt=0.01, speed=1.0, fell=False, horizon=4.0, lean=0.0, effort=
 
 
 def test_env_ids():
-    assert env_id_for("Walk2D") == "musclewalk/Walk2D-v1"
+    assert env_id_for("Walk2D") == "musclewalk/Walk2D-v2" and env_id_for("Walk3D") == "musclewalk/Walk3D-v2"
     assert env_id_for("Walk3D-v2") == "musclewalk/Walk3D-v2"
     assert env_id_for("musclewalk/Walk3D-v1") == "musclewalk/Walk3D-v1"
     with pytest.raises(ValueError, match="--env must be Walk2D, Walk3D"):

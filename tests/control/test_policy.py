@@ -18,12 +18,12 @@ def test_see_collect_with_a_reflex_policy(tmp_path):
     cfg = CollectConfig(policy=f"reflex:{f}", episodes=2, max_episode_steps=15, episodes_per_shard=1,
                         progress=False, reset_noise_scale=0.0)
     pol = make_policy(cfg)
-    assert isinstance(pol, ReflexController) and pol.env_id == "musclewalk/Walk2D-v1"
+    assert isinstance(pol, ReflexController) and pol.env_id == "musclewalk/Walk2D-v2"
     assert pol.env_kwargs == {"init": "reference", "init_activation": 0.1, "reset_noise_scale": 0.0}
     collect(cfg, tmp_path / "ds")
     ds = load_dataset(tmp_path / "ds")
     meta = json.loads((tmp_path / "ds" / DATASET_FILE).read_text())
-    assert meta["env"]["id"] == "musclewalk/Walk2D-v1" and meta["policy"]["kind"] == "reflex"
+    assert meta["env"]["id"] == "musclewalk/Walk2D-v2" and meta["policy"]["kind"] == "reflex"
     assert meta["policy"]["dimension"] == 2 and len(meta["policy"]["params"]) == 37
     # the model starts at activation 0.1 (the reflexes' force feedback needs it) and the controller acted
     act = ds.layout["muscle_activation"].slice
