@@ -110,3 +110,39 @@ class AtomicCheckpointCallback(BaseCallback):
             for companion in self.dir.glob(f"*_{steps}_steps.*"):
                 companion.unlink(missing_ok=True)
         return path
+
+
+class CriticWarmupCallback(BaseCallback):
+    """For the first ``steps`` environment steps only the critic learns: the actor (its MLP branch, action head
+    and log std) is frozen, so a policy cloned from demonstrations is not moved by the advantages of a critic that
+    has not yet seen its own returns. Checked at every rollout start; the actor is released at the first rollout
+    past ``steps``."""
+
+    def __init__(self, steps: int) -> None:
+        super().__init__()
+        self.steps = int(steps)
+        self.frozen: bool | None = None
+
+    def _actor_parameters(self) -> list[Any]:
+        pol = self.model.policy
+        params = list(pol.action_net.parameters()) + list(pol.mlp_extractor.policy_net.parameters())
+        return params + [pol.log_std] if hasattr(pol, "log_std") else params
+
+    def _set(self, frozen: bool) -> None:
+        if frozen is self.frozen:
+            return
+        for p in self._actor_parameters():
+            p.requires_grad_(not frozen)
+            if frozen:
+                p.grad = None
+        self.frozen = frozen
+        self.logger.record("train/actor_frozen", float(frozen))
+
+    def _on_rollout_start(self) -> None:
+        self._set(self.model.num_timesteps < self.steps)
+
+    def _on_training_end(self) -> None:
+        self._set(False)
+
+    def _on_step(self) -> bool:
+        return True

@@ -106,6 +106,9 @@ class TrainConfig:
                 "the demonstrator labels them"})
     bc_epochs: int = field(default=30, metadata={"help": "behaviour-cloning passes over the demonstrations"})
     bc_learning_rate: float = field(default=1e-3, metadata={"help": "behaviour-cloning Adam learning rate"})
+    critic_warmup_steps: int = field(default=0, metadata={
+        "help": "env steps at the start during which only the critic learns (the actor frozen): a cloned policy "
+                "is not moved by an untrained critic's advantages"})
     # -- vectorisation ---------------------------------------------------------------------------------------
     seed: int = field(default=42, metadata={"help": "seed of PPO, the action noise and the environments"})
     n_envs: int = field(default=16, metadata={"help": "parallel environments"})
@@ -150,8 +153,9 @@ class TrainConfig:
                      "checkpoint_freq", "keep_checkpoints", "demo_episodes", "bc_epochs"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
-        if self.dagger_rounds < 0:
-            raise ValueError(f"TrainConfig.dagger_rounds must be >= 0, got {self.dagger_rounds}")
+        if self.dagger_rounds < 0 or self.critic_warmup_steps < 0:
+            raise ValueError("TrainConfig.dagger_rounds and critic_warmup_steps must be >= 0, got "
+                             f"{self.dagger_rounds}, {self.critic_warmup_steps}")
         if self.torch_threads < 0:
             raise ValueError(f"TrainConfig.torch_threads must be >= 0, got {self.torch_threads}")
         if self.batch_size > self.n_steps * self.n_envs:

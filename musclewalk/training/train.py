@@ -147,11 +147,13 @@ def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
 
 
 def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) -> list[Any]:
-    from musclewalk.training.callbacks import AtomicCheckpointCallback, RewardTermsCallback
+    from musclewalk.training.callbacks import AtomicCheckpointCallback, CriticWarmupCallback, RewardTermsCallback
 
     extra = None if plugin is None else plugin.save
     own = [RewardTermsCallback(), AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints,
                                                            extra)]
+    if config.critic_warmup_steps > 0:
+        own.append(CriticWarmupCallback(config.critic_warmup_steps))
     return own + ([] if plugin is None else list(plugin.callbacks))
 
 

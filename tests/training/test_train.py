@@ -268,3 +268,27 @@ def test_a_failed_start_leaves_nothing_that_blocks_a_re_run(tmp_path):
     assert sorted(p.name for p in run.iterdir()) == ["notes.txt"]  # a user's folder keeps only its own files
     res = train(tiny_config(total_timesteps=64, checkpoint_freq=64), run)
     assert res.num_timesteps == 64 and (run / "config.json").is_file()
+
+
+def test_critic_warmup_freezes_the_actor_only(tmp_path):
+    """critic_warmup_steps: while frozen, PPO's updates leave the actor (policy branch, action head, log std)
+    exactly as initialised and change the critic; past it, both learn."""
+    from stable_baselines3 import PPO
+
+    def params(path):
+        sd = PPO.load(path, device="cpu").policy.state_dict()
+        actor = {k: v for k, v in sd.items() if k.startswith(("mlp_extractor.policy_net", "action_net", "log_std"))}
+        critic = {k: v for k, v in sd.items() if k.startswith(("mlp_extractor.value_net", "value_net"))}
+        return actor, critic
+
+    cfg = tiny_config(critic_warmup_steps=128, total_timesteps=256, checkpoint_freq=64, keep_checkpoints=4)
+    run = train(cfg, tmp_path / "run").run_dir
+    cks = dict(checkpoints(run))
+    a64, c64 = params(cks[64])  # after the first rollout's update: frozen
+    a128, c128 = params(cks[128])
+    a256, _ = params(run / "model.zip")
+    assert a64 and c64
+    for k in a64:
+        torch.testing.assert_close(a128[k], a64[k], rtol=0, atol=0)
+    assert any(not torch.equal(c128[k], c64[k]) for k in c64)  # the critic learned meanwhile
+    assert any(not torch.equal(a256[k], a128[k]) for k in a128)  # released after 128 steps
