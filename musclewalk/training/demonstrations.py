@@ -50,6 +50,8 @@ class Demonstrations:
         returns: ``(N,)`` float32, discounted returns-to-go of the env reward within each episode.
         episode_lengths: ``(E,)`` int64, steps per episode (they sum to ``N``).
         speeds: ``(E,)`` float64, mean forward pelvis speed of each episode (m/s).
+        rounds: ``(E,)`` int64, the round that collected each episode (0: the demonstrator acting, k >= 1: DAgger
+            round k, the learner acting).
     """
 
     observations: NDArray[np.float32]
@@ -57,14 +59,22 @@ class Demonstrations:
     returns: NDArray[np.float32]
     episode_lengths: NDArray[np.int64]
     speeds: NDArray[np.float64]
+    rounds: NDArray[np.int64]
 
     def __post_init__(self) -> None:
         n = int(np.sum(self.episode_lengths))
         shapes = {"observations": self.observations.shape[0], "actions": self.actions.shape[0],
                   "returns": self.returns.shape[0]}
         bad = {k: v for k, v in shapes.items() if v != n}
-        if bad or self.speeds.shape != self.episode_lengths.shape:
-            raise ValueError(f"demonstrations: episode_lengths sum to {n} steps but {bad or 'speeds'} disagree")
+        per_episode = self.speeds.shape == self.rounds.shape == self.episode_lengths.shape
+        if bad or not per_episode:
+            raise ValueError(f"demonstrations: episode_lengths sum to {n} steps but "
+                             f"{bad or 'speeds / rounds'} disagree")
+
+    @property
+    def last_round(self) -> int:
+        """The last round collected (0: the demonstrator's episodes only)."""
+        return int(self.rounds.max()) if self.rounds.size else -1
 
     @property
     def n_steps(self) -> int:
@@ -76,7 +86,7 @@ class Demonstrations:
         with atomic_path(out, ".npz") as tmp:
             with open(tmp, "wb") as f:
                 np.savez(f, observations=self.observations, actions=self.actions, returns=self.returns,
-                         episode_lengths=self.episode_lengths, speeds=self.speeds)
+                         episode_lengths=self.episode_lengths, speeds=self.speeds, rounds=self.rounds)
         return out
 
     @classmethod
@@ -87,7 +97,8 @@ class Demonstrations:
         p = Path(path)
         try:
             with np.load(p) as z:
-                arrays = {k: z[k] for k in ("observations", "actions", "returns", "episode_lengths", "speeds")}
+                arrays = {k: z[k] for k in ("observations", "actions", "returns", "episode_lengths", "speeds",
+                                                   "rounds")}
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
             raise ValueError(f"{p}: not a demonstrations file ({exc})") from exc
         d = cls(**arrays)
@@ -135,14 +146,16 @@ def discounted_returns(rewards: NDArray[np.floating], gamma: float) -> NDArray[n
 
 def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict[str, Any], *,
                    action_transform: str, episodes: int, max_steps: int, gamma: float, seed: int = 0,
-                   learner: Callable[[NDArray[np.float32]], NDArray[np.float32]] | None = None) -> Demonstrations:
+                   learner: Callable[[NDArray[np.float32]], NDArray[np.float32]] | None = None,
+                   round_index: int = 0) -> Demonstrations:
     """Roll out the reflex controller of ``params`` in ``env_id`` with the run's ``env_kwargs`` (over the
     parameter file's own, e.g. its ``init_activation``), from ``episodes`` reference phases spread evenly over
     the cycle, each for up to ``max_steps`` control steps.
 
     With ``learner`` (observation -> action in the policy's action space) the learner acts and the controller,
     fed the same observations, only labels them: the states a cloned policy visits, with the expert's answers
-    (DAgger, Ross et al. 2011). The controller keeps its own state machine along the learner's trajectory."""
+    (DAgger, Ross et al. 2011). The controller keeps its own state machine along the learner's trajectory.
+    ``round_index`` is recorded as each episode's round."""
     from musclewalk.control.params import ReflexParams
     from musclewalk.control.reflex import ReflexController
     from musclewalk.training.run import make_env
@@ -178,13 +191,14 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
     finally:
         env.close()
     return Demonstrations(np.stack(obs_l), np.stack(act_l), np.concatenate(ret_l).astype(np.float32),
-                          np.asarray(lengths, dtype=np.int64), np.asarray(speeds, dtype=np.float64))
+                          np.asarray(lengths, dtype=np.int64), np.asarray(speeds, dtype=np.float64),
+                          np.full(len(lengths), round_index, dtype=np.int64))
 
 
 def concatenate(parts: Sequence[Demonstrations]) -> Demonstrations:
     """The episodes of ``parts``, in order, as one :class:`Demonstrations`."""
     return Demonstrations(*(np.concatenate([getattr(d, f) for d in parts]) for f in
-                            ("observations", "actions", "returns", "episode_lengths", "speeds")))
+                            ("observations", "actions", "returns", "episode_lengths", "speeds", "rounds")))
 
 
 def policy_actor(model: Any, deterministic: bool = True) -> Callable[[NDArray[np.float32]], NDArray[np.float32]]:

@@ -238,8 +238,8 @@ def _discard_start(run: Path, created: bool) -> None:
 
 def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
     """Behaviour cloning and DAgger of the fresh ``model`` on the run's demonstrator; the aggregate of the
-    labels is kept in ``RUN/demonstrations.npz`` (a restart fits on it without collecting), the figures and wall
-    times in ``RUN/bc.json``."""
+    labels is kept in ``RUN/demonstrations.npz`` after every round (a restart fits on it and collects only the
+    rounds still missing), the figures and wall times in ``RUN/bc.json``."""
     from musclewalk.training import demonstrations as demo
 
     assert cfg.demonstrations is not None
@@ -251,7 +251,7 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
         return demo.collect_reflex(params, cfg.env_id, cfg.effective_env_kwargs(),
                                    action_transform=cfg.action_transform, episodes=cfg.demo_episodes,
                                    max_steps=cfg.max_episode_steps, gamma=cfg.gamma,
-                                   seed=cfg.seed + 1000 * round_, learner=learner)
+                                   seed=cfg.seed + 1000 * round_, learner=learner, round_index=round_)
 
     def fit(demos: Any) -> dict[str, Any]:
         return demo.behaviour_clone(model, demos, epochs=cfg.bc_epochs, learning_rate=cfg.bc_learning_rate,
@@ -259,21 +259,22 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
 
     t0 = time.perf_counter()
     rounds: list[dict[str, Any]] = []
-    if path.is_file():
+    if path.is_file():  # a restart: fit on what was collected, then go on with the rounds still missing
         demos = demo.Demonstrations.load(path, obs_dim, nu)
-        rounds.append({"round": "cached", **fit(demos)})
+        rounds.append({"round": f"cached 0..{demos.last_round}", **fit(demos)})
     else:
         demos = collect()
-        rounds.append({"round": 0, "collect_wall_s": round(time.perf_counter() - t0, 2), **fit(demos)})
-        for r in range(1, cfg.dagger_rounds + 1):
-            t1 = time.perf_counter()
-            new = collect(demo.policy_actor(model, deterministic=False), r)
-            learner = {"learner_mean_episode_steps": float(new.episode_lengths.mean()),
-                       "learner_mean_speed_m_s": float(new.speeds.mean()),
-                       "collect_wall_s": round(time.perf_counter() - t1, 2)}
-            demos = demo.concatenate([demos, new])
-            rounds.append({"round": r, **learner, **fit(demos)})
         demos.save(path)
+        rounds.append({"round": 0, "collect_wall_s": round(time.perf_counter() - t0, 2), **fit(demos)})
+    for r in range(demos.last_round + 1, cfg.dagger_rounds + 1):
+        t1 = time.perf_counter()
+        new = collect(demo.policy_actor(model, deterministic=False), r)
+        learner = {"learner_mean_episode_steps": float(new.episode_lengths.mean()),
+                   "learner_mean_speed_m_s": float(new.speeds.mean()),
+                   "collect_wall_s": round(time.perf_counter() - t1, 2)}
+        demos = demo.concatenate([demos, new])
+        demos.save(path)  # each round kept: a run killed during DAgger resumes at the next round
+        rounds.append({"round": r, **learner, **fit(demos)})
     atomic_write_json(run / demo.BC_FILE, {"demonstrations": cfg.demonstrations, "samples": demos.n_steps,
                                            "wall_s": round(time.perf_counter() - t0, 2), "rounds": rounds})
 

@@ -38,7 +38,7 @@ def _demos(n_eps=2, steps=3, obs_dim=4, nu=2):
     n = n_eps * steps
     return demo.Demonstrations(np.arange(n * obs_dim, dtype=np.float32).reshape(n, obs_dim),
                                np.zeros((n, nu), np.float32), np.ones(n, np.float32),
-                               np.full(n_eps, steps, np.int64), np.full(n_eps, 1.2))
+                               np.full(n_eps, steps, np.int64), np.full(n_eps, 1.2), np.arange(n_eps, dtype=np.int64))
 
 
 def test_demonstrations_file_round_trip_and_errors(tmp_path):
@@ -54,7 +54,8 @@ def test_demonstrations_file_round_trip_and_errors(tmp_path):
     with pytest.raises(ValueError, match=r"cut\.npz"):
         demo.Demonstrations.load(cut)
     with pytest.raises(ValueError, match="episode_lengths"):
-        demo.Demonstrations(d.observations, d.actions[:5], d.returns, d.episode_lengths, d.speeds)
+        demo.Demonstrations(d.observations, d.actions[:5], d.returns, d.episode_lengths, d.speeds, d.rounds)
+    assert d.last_round == 1 and back.rounds.tolist() == [0, 1]
 
 
 def test_demonstrator_spec_is_checked(tmp_path):
@@ -83,6 +84,7 @@ def test_cloning_fits_the_reflex_walker(tmp_path):
     assert first["action_mse_last"] < 0.25 * first["action_mse_first"]
     assert bc["samples"] == d.n_steps == 80 + int(d.episode_lengths[2:].sum())
     assert last["episodes"] == 4 and 1 <= last["learner_mean_episode_steps"] <= 40
+    assert d.rounds.tolist() == [0, 0, 1, 1] and d.last_round == 1
     assert np.all(d.actions >= -1) and np.all(d.actions <= 1)
     # the demonstrations are the reflex controller's: replaying the first episode's actions reproduces it
     env = make_env("musclewalk/Walk2D-v2", cfg.env_kwargs, max_episode_steps=40)
