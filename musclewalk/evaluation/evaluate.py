@@ -195,7 +195,7 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
     finally:
         env.close()
     result: dict[str, Any] = {
-        "run_dir": str(Path(run_dir).resolve()), "label": label, "model_path": str(run.model_path),
+        "run_dir": _portable(Path(run_dir)), "label": label, "model_path": _portable(Path(run.model_path)),
         "env_id": run.env_id, "env_kwargs": run.env_kwargs, "max_episode_steps": run.config.get("max_episode_steps"),
         "seed": seed, "control_dt_s": dt,
         "deterministic": True, "grf_threshold_N": grf_threshold, "table_muscles": list(TABLE_MUSCLES),
@@ -205,6 +205,15 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
     path = atomic_write_json(out_dir / EVALUATION_FILE, result)
     atomic_write_text(out_dir / EVALUATION_MD, evaluation_markdown(result))
     return path
+
+
+def _portable(path: Path) -> str:
+    """``path`` relative to the working directory where it lies below it, else as given: evaluations committed
+    to a repository hold no machine-specific absolute paths."""
+    try:
+        return str(path.resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(path)
 
 
 def load_evaluation(path: str | os.PathLike[str]) -> dict[str, Any]:
