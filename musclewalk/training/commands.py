@@ -8,7 +8,7 @@
 ``--style-weight`` and ``--goal-weight`` set w_S and w_G of the AMP reward (shortcuts for
 ``--reward-kwargs '{"style_weight": ..., "goal_weight": ...}'``; the defaults are AMPConfig's, 0.7 / 0.3).
 
-Presets: ``--preset walk`` (the default: a recipe that walks) or ``--preset study`` (the study's Table 3.2).
+Presets: ``--preset walk`` (the default: a locomotion recipe) or ``--preset study`` (the study's Table 3.2).
 Precedence: the preset < ``--config FILE`` (JSON, any subset of the fields) < command-line options; the JSON
 fields ``--env-kwargs`` / ``--reward-kwargs`` are merged key by key into the preset's and the file's. The
 resolved config is printed and saved as ``RUN/config.json``.

@@ -2,7 +2,7 @@
 
 Two presets (``--preset``):
 
-- ``"walk"`` (the defaults below, for new users): a standard locomotion PPO recipe that walks. Reference state
+- ``"walk"`` (the defaults below, for new users): a standard locomotion PPO recipe. Reference state
   initialisation and the reference phase in the observation (``env_kwargs`` ``init="reference"``,
   ``phase_observation=True``), 16 environments, gamma 0.99 (a 1 s horizon at 0.01 s steps), GAE lambda 0.95,
   learning rate 3e-4, no entropy bonus, 10 epochs of minibatches of 4096, and an initial action std of
@@ -70,7 +70,7 @@ class TrainConfig:
     """Configuration of ``musclewalk act train`` (one PPO run). Every field is a ``--field-name`` option."""
 
     preset: str = field(default="walk", metadata={
-        "help": "'walk' (a recipe that walks: reference starts, phase observation, gamma 0.99, ...) or 'study' "
+        "help": "'walk' (a locomotion recipe: reference starts, phase observation, gamma 0.99, ...) or 'study' "
                 "(Table 3.2 exactly); the other options override it"})
     # -- environment -------------------------------------------------------------------------------------------
     env_id: str = field(default="musclewalk/Walk3D-v2", metadata={"help": "gymnasium id of the environment"})
@@ -105,6 +105,8 @@ class TrainConfig:
         "help": "DAgger rounds after cloning: the policy walks demo_episodes episodes (with its exploration noise), "
                 "the demonstrator labels them"})
     bc_epochs: int = field(default=30, metadata={"help": "behaviour-cloning passes over the demonstrations"})
+    dagger_epochs: int = field(default=10, metadata={
+        "help": "passes over all labels so far after each DAgger round (the policy goes on from its last fit)"})
     bc_learning_rate: float = field(default=1e-3, metadata={"help": "behaviour-cloning Adam learning rate"})
     critic_warmup_steps: int = field(default=0, metadata={
         "help": "env steps at the start during which only the critic learns (the actor frozen): a cloned policy "
@@ -150,7 +152,7 @@ class TrainConfig:
             if getattr(self, name) not in allowed:
                 raise ValueError(f"TrainConfig.{name} must be one of {list(allowed)}, got {getattr(self, name)!r}")
         for name in ("max_episode_steps", "n_envs", "total_timesteps", "n_steps", "batch_size", "n_epochs",
-                     "checkpoint_freq", "keep_checkpoints", "demo_episodes", "bc_epochs"):
+                     "checkpoint_freq", "keep_checkpoints", "demo_episodes", "bc_epochs", "dagger_epochs"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
         if self.dagger_rounds < 0 or self.critic_warmup_steps < 0:

@@ -253,8 +253,8 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
                                    max_steps=cfg.max_episode_steps, gamma=cfg.gamma,
                                    seed=cfg.seed + 1000 * round_, learner=learner, round_index=round_)
 
-    def fit(demos: Any) -> dict[str, Any]:
-        return demo.behaviour_clone(model, demos, epochs=cfg.bc_epochs, learning_rate=cfg.bc_learning_rate,
+    def fit(demos: Any, epochs: int = cfg.bc_epochs) -> dict[str, Any]:
+        return demo.behaviour_clone(model, demos, epochs=epochs, learning_rate=cfg.bc_learning_rate,
                                     batch_size=cfg.batch_size, seed=cfg.seed)
 
     t0 = time.perf_counter()
@@ -274,7 +274,7 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
                    "collect_wall_s": round(time.perf_counter() - t1, 2)}
         demos = demo.concatenate([demos, new])
         demos.save(path)  # each round kept: a run killed during DAgger resumes at the next round
-        rounds.append({"round": r, **learner, **fit(demos)})
+        rounds.append({"round": r, **learner, **fit(demos, cfg.dagger_epochs)})
     atomic_write_json(run / demo.BC_FILE, {"demonstrations": cfg.demonstrations, "samples": demos.n_steps,
                                            "wall_s": round(time.perf_counter() - t0, 2), "rounds": rounds})
 
