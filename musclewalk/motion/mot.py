@@ -292,9 +292,15 @@ def read_mot(
         MotionFileError: missing ``nRows`` / ``nColumns`` / ``endheader``, a bad header value, ``nRows`` or
             ``nColumns`` not matching the data, a ragged row, an empty / unknown / duplicate / missing column,
             a non-numeric (or non-finite) value, or a time column that is not strictly increasing.
+        ValueError: ``path`` is a folder.
+        FileNotFoundError: there is no such file.
         OSError: the file cannot be read.
     """
     p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"{p} is a folder, not an OpenSim .mot / .sto motion file")
+    if not p.is_file():
+        raise FileNotFoundError(f"motion file {p} does not exist")
     with open(p, encoding="utf-8-sig", newline=None) as f:
         lines = f.read().splitlines()
 

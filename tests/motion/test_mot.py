@@ -284,3 +284,14 @@ def test_write_relative_path(tmp_path: Path) -> None:
         assert read_mot("rel.mot") == t
     finally:
         os.chdir(cwd)
+
+
+def test_a_folder_or_a_missing_file_is_a_clear_error(tmp_path, capsys):
+    from musclewalk.cli import main
+
+    with pytest.raises(ValueError, match="is a folder, not an OpenSim"):
+        read_mot(tmp_path)
+    with pytest.raises(FileNotFoundError, match="no-such.mot does not exist"):
+        read_mot(tmp_path / "no-such.mot")
+    assert main(["motion", "info", str(tmp_path)]) == 2  # no traceback: the CLI names the folder
+    assert "is a folder" in capsys.readouterr().err
