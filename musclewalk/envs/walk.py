@@ -43,6 +43,40 @@ def load_reference(name: str) -> ReferenceMotion:
     return ReferenceMotion.from_mot(name)
 
 
+#: How far (rad) a reference's rotational coordinate may leave the model's OpenSim range before it is refused:
+#: wide enough for recordings that graze a range end, far too narrow for degrees read as radians.
+REFERENCE_RANGE_MARGIN = 0.5
+
+
+def check_reference_ranges(reference: ReferenceMotion, ranges: dict[str, tuple[float, float]], source: str,
+                           margin: float = REFERENCE_RANGE_MARGIN) -> None:
+    """Raise ``ValueError`` naming ``source``, the coordinate and the value when a coordinate of the reference's
+    mean cycle lies more than ``margin`` (rad) outside its range in ``ranges`` (name -> (min, max), rad; the
+    rotational coordinates of the model's ``.osim``): degrees stored as radians, or another model's
+    coordinates."""
+    for k, name in enumerate(reference.coordinate_names):
+        if name not in ranges:
+            continue
+        lo, hi = ranges[name]
+        values = reference.cycle_positions[:, k]
+        worst = float(values[np.argmax(np.maximum(lo - values, values - hi))])
+        if worst < lo - margin or worst > hi + margin:
+            raise ValueError(
+                f"reference {source}: {name} reaches {worst:.3f} rad ({math.degrees(worst):.1f} deg), outside the "
+                f"model's range [{lo:.3f}, {hi:.3f}] rad by more than {margin} rad; are degrees stored as radians "
+                "(inDegrees=no) or is it another model's coordinate?")
+
+
+def opensim_ranges(model: str) -> dict[str, tuple[float, float]]:
+    """Rotational coordinate ranges (rad) of a packaged model's ``.osim`` (empty for an MJCF path)."""
+    from musclewalk.model.assets import MODELS
+    from musclewalk.model.osim import read_osim
+
+    if model not in MODELS:
+        return {}
+    return {c.name: c.range for c in read_osim(MODELS[model][1]).coordinates if c.motion_type == "rotational"}
+
+
 class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v2``, ``Walk2D-v2``).
 
@@ -162,6 +196,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.n_substeps = n
         self.dt = n * ts
         self.reference = load_reference(cfg.reference)
+        if cfg.reference not in ("overground", "treadmill"):  # a user's file: check its units against the model
+            check_reference_ranges(self.reference, opensim_ranges(cfg.model), cfg.reference)
         self.target_velocity = (self.reference.forward_speed if cfg.target_velocity is None
                                 else float(cfg.target_velocity))
         p = self.physics

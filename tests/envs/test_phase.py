@@ -68,3 +68,22 @@ def test_max_tracking_rmse_terminates_when_the_pose_error_exceeds_it():
         tight.close()
     with pytest.raises(ValueError, match="max_tracking_rmse"):
         gym.make(ENV, max_tracking_rmse=-1.0)
+
+
+def test_a_reference_in_degrees_flagged_as_radians_is_refused(tmp_path):
+    """The packaged reference written with degree values under inDegrees=no: the env refuses it, naming the
+    file, a coordinate and the value, instead of resetting the knee to tens of radians."""
+    import dataclasses
+
+    from musclewalk.motion.mot import read_mot, write_mot
+    from musclewalk.motion.reference import DEFAULT_OVERGROUND_FILE, imitation_data_dir
+
+    t = read_mot(imitation_data_dir() / DEFAULT_OVERGROUND_FILE)
+    assert t.in_degrees  # the file holds degrees
+    bad = tmp_path / "walk_deg_as_rad.mot"
+    write_mot(bad, dataclasses.replace(t, in_degrees=False))
+    with pytest.raises(ValueError, match=r"walk_deg_as_rad\.mot: \w+ reaches .* outside the model's range"):
+        gym.make(ENV, reference=str(bad))
+    good = tmp_path / "walk.mot"
+    write_mot(good, t)
+    gym.make(ENV, reference=str(good)).close()  # the same motion with the right flag is accepted
