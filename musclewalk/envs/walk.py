@@ -6,8 +6,11 @@ defaults in :class:`musclewalk.envs.config.WalkConfig`; this module joins them i
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -48,7 +51,7 @@ def load_reference(name: str) -> ReferenceMotion:
 REFERENCE_RANGE_MARGIN = 0.5
 
 
-def check_reference_ranges(reference: ReferenceMotion, ranges: dict[str, tuple[float, float]], source: str,
+def check_reference_ranges(reference: ReferenceMotion, ranges: Mapping[str, tuple[float, float]], source: str,
                            margin: float = REFERENCE_RANGE_MARGIN) -> None:
     """Raise ``ValueError`` naming ``source``, the coordinate and the value when a coordinate of the reference's
     mean cycle lies more than ``margin`` (rad) outside its range in ``ranges`` (name -> (min, max), rad; the
@@ -67,14 +70,17 @@ def check_reference_ranges(reference: ReferenceMotion, ranges: dict[str, tuple[f
                 "(inDegrees=no) or is it another model's coordinate?")
 
 
-def opensim_ranges(model: str) -> dict[str, tuple[float, float]]:
-    """Rotational coordinate ranges (rad) of a packaged model's ``.osim`` (empty for an MJCF path)."""
+@functools.lru_cache(maxsize=8)
+def opensim_ranges(model: str) -> Mapping[str, tuple[float, float]]:
+    """Rotational coordinate ranges (rad) of a packaged model's ``.osim`` (empty for an MJCF path); read once per
+    process, since every env of a vectorised run asks for the same model's."""
     from musclewalk.model.assets import MODELS
     from musclewalk.model.osim import read_osim
 
     if model not in MODELS:
         return {}
-    return {c.name: c.range for c in read_osim(MODELS[model][1]).coordinates if c.motion_type == "rotational"}
+    return MappingProxyType({c.name: c.range for c in read_osim(MODELS[model][1]).coordinates
+                             if c.motion_type == "rotational"})
 
 
 class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):

@@ -167,12 +167,9 @@ class TrainConfig:
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"TrainConfig.{name} must be in [0, 1], got {getattr(self, name)}")
         if self.demonstrations is not None:
-            from musclewalk.training.demonstrations import DEMONSTRATORS
+            from musclewalk.training.demonstrations import split_demonstrator
 
-            kind = self.demonstrations.partition(":")[0]
-            if kind not in DEMONSTRATORS or ":" not in self.demonstrations:
-                raise ValueError(f"TrainConfig.demonstrations must be 'KIND:PATH' with KIND in {list(DEMONSTRATORS)}"
-                                 f", got {self.demonstrations!r}")
+            split_demonstrator(self.demonstrations)  # the form only: the file is checked when the run starts
         for name in ("clip_range", "learning_rate", "clip_obs", "bc_learning_rate"):
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
@@ -206,10 +203,6 @@ class TrainConfig:
             for k, v in layer.items():
                 d[k] = {**d[k], **v} if k in JSON_FIELDS and isinstance(v, Mapping) and k in d else v
         return cls.from_dict(d, source=source)
-
-    def updated(self, values: Mapping[str, Any], *, source: str = "config") -> TrainConfig:
-        """A copy with ``values`` set (JSON fields merged key by key, as :meth:`from_layers`)."""
-        return TrainConfig.from_layers("walk", self.to_dict(), values, source=source)
 
     # -- derived -------------------------------------------------------------------------------------------------
     @property

@@ -14,12 +14,13 @@ Then ``dagger_rounds`` rounds of DAgger (Ross et al. 2011): the cloned policy wa
 states it visits, and the policy is fitted again on all the labels so far, which removes most of plain cloning's
 compounding error. The learner acts with its exploration noise (the policy's initial std) during these rounds,
 so the labels also cover the perturbed states PPO's sampling will visit (as DART, Laskey et al. 2017). The
-aggregate is cached in ``RUN/demonstrations.npz`` (a restarted run fits on it without collecting again) and the
-cloning's figures are written to ``RUN/bc.json``.
+aggregate is saved to ``RUN/demonstrations.npz`` after every round (a restarted run fits on it and collects only
+the rounds still missing) and the cloning's figures are written to ``RUN/bc.json``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 import zipfile
@@ -85,8 +86,7 @@ class Demonstrations:
         out = Path(path)
         with atomic_path(out, ".npz") as tmp:
             with open(tmp, "wb") as f:
-                np.savez(f, observations=self.observations, actions=self.actions, returns=self.returns,
-                         episode_lengths=self.episode_lengths, speeds=self.speeds, rounds=self.rounds)
+                np.savez(f, **{name: getattr(self, name) for name in _FIELDS})
         return out
 
     @classmethod
@@ -97,8 +97,7 @@ class Demonstrations:
         p = Path(path)
         try:
             with np.load(p) as z:
-                arrays = {k: z[k] for k in ("observations", "actions", "returns", "episode_lengths", "speeds",
-                                                   "rounds")}
+                arrays = {name: z[name] for name in _FIELDS}
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
             raise ValueError(f"{p}: not a demonstrations file ({exc})") from exc
         d = cls(**arrays)
@@ -109,12 +108,22 @@ class Demonstrations:
         return d
 
 
-def parse_demonstrator(spec: str) -> tuple[str, Path]:
-    """``"reflex:PATH"`` -> ``("reflex", PATH)``; anything else is a ``ValueError`` naming the accepted form."""
+#: The arrays of a :class:`Demonstrations`, in field order (the ``.npz`` keys).
+_FIELDS = tuple(f.name for f in dataclasses.fields(Demonstrations))
+
+
+def split_demonstrator(spec: str) -> tuple[str, str]:
+    """``"reflex:PATH"`` -> ``("reflex", "PATH")``; another form is a ``ValueError`` naming the accepted one."""
     kind, sep, path = spec.partition(":")
     if not sep or kind not in DEMONSTRATORS or not path:
         raise ValueError(f"demonstrations {spec!r}: expected one of {[k + ':PATH' for k in DEMONSTRATORS]}, "
                          "e.g. reflex:assets/controllers/reflex_2d_1.25_v2.json")
+    return kind, path
+
+
+def parse_demonstrator(spec: str) -> tuple[str, Path]:
+    """:func:`split_demonstrator`, and the parameter file must exist (``FileNotFoundError`` otherwise)."""
+    kind, path = split_demonstrator(spec)
     if not Path(path).is_file():
         raise FileNotFoundError(f"demonstrations {spec!r}: no such parameter file {path}")
     return kind, Path(path)
@@ -197,8 +206,7 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
 
 def concatenate(parts: Sequence[Demonstrations]) -> Demonstrations:
     """The episodes of ``parts``, in order, as one :class:`Demonstrations`."""
-    return Demonstrations(*(np.concatenate([getattr(d, f) for d in parts]) for f in
-                            ("observations", "actions", "returns", "episode_lengths", "speeds", "rounds")))
+    return Demonstrations(**{name: np.concatenate([getattr(d, name) for d in parts]) for name in _FIELDS})
 
 
 def policy_actor(model: Any, deterministic: bool = True) -> Callable[[NDArray[np.float32]], NDArray[np.float32]]:
