@@ -13,17 +13,16 @@ from typing import Any
 import numpy as np
 
 from musclewalk.configs import atomic_path
-from musclewalk.model.render import RenderingUnavailable
+from musclewalk.model.render import RenderingUnavailable, rendering_unavailable
 
 
 def _first_frame(env: Any) -> np.ndarray:
     try:
         frame = env.render()
+    except RenderingUnavailable:
+        raise
     except Exception as exc:  # the GL backends raise a variety of errors
-        backend = os.environ.get("MUJOCO_GL", "(unset: glfw, needs a display)")
-        raise RenderingUnavailable(
-            f"cannot start an OpenGL context with MUJOCO_GL={backend}: {exc}. On a machine without a display "
-            "install libosmesa6 (or an EGL driver) and set MUJOCO_GL=osmesa (or egl).") from exc
+        raise rendering_unavailable(exc) from exc
     if frame is None:
         raise RenderingUnavailable("the environment returned no frame (render_mode must be 'rgb_array')")
     return np.asarray(frame)

@@ -12,6 +12,22 @@ class RenderingUnavailable(RuntimeError):
     """No OpenGL backend could be started."""
 
 
+def rendering_unavailable(exc: BaseException) -> RenderingUnavailable:
+    """The error for a failed GL start (``exc``: what the backend raised), saying what to install and set."""
+    backend = os.environ.get("MUJOCO_GL", "(unset: glfw, needs a display)")
+    return RenderingUnavailable(
+        f"cannot start an OpenGL context with MUJOCO_GL={backend}: {exc}. On a machine without a "
+        "display install libosmesa6 (or an EGL driver) and set MUJOCO_GL=osmesa (or egl).")
+
+
+def open_renderer(model: mujoco.MjModel, height: int, width: int) -> mujoco.Renderer:
+    """``mujoco.Renderer(model, height, width)``, or :class:`RenderingUnavailable` when no GL context starts."""
+    try:
+        return mujoco.Renderer(model, height=height, width=width)
+    except Exception as exc:  # the GL backends raise a variety of errors
+        raise rendering_unavailable(exc) from exc
+
+
 def render_png(model: mujoco.MjModel, data: mujoco.MjData, out: str | Path, camera: str = "side",
                width: int = 640, height: int = 480, source: str | Path | None = None, bones: bool = True) -> Path:
     """Render ``data``'s state from ``camera`` and write a PNG atomically. Needs ``MUJOCO_GL=egl`` or
@@ -33,13 +49,7 @@ def render_png(model: mujoco.MjModel, data: mujoco.MjData, out: str | Path, came
         finally:
             body.close()
     else:
-        try:
-            renderer = mujoco.Renderer(model, height=height, width=width)
-        except Exception as exc:  # the GL backends raise a variety of errors
-            backend = os.environ.get("MUJOCO_GL", "(unset: glfw, needs a display)")
-            raise RenderingUnavailable(
-                f"cannot start an OpenGL context with MUJOCO_GL={backend}: {exc}. On a machine without a "
-                "display install libosmesa6 (or an EGL driver) and set MUJOCO_GL=osmesa (or egl).") from exc
+        renderer = open_renderer(model, height, width)
         try:
             renderer.update_scene(data, camera=camera)
             pixels = renderer.render()

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.model.assets import ASSETS_DIR
-from musclewalk.model.render import RenderingUnavailable
+from musclewalk.model.render import open_renderer
 
 FloatArray = NDArray[np.float64]
 
@@ -238,13 +238,7 @@ class BodyRenderer:
                                  multisamples=multisamples).compile()
         self.data = mujoco.MjData(self.model)
         self.model_file = Path(model_file)
-        try:
-            self._renderer: mujoco.Renderer | None = mujoco.Renderer(self.model, height=height, width=width)
-        except Exception as exc:  # the GL backends raise a variety of errors
-            backend = os.environ.get("MUJOCO_GL", "(unset: glfw, needs a display)")
-            raise RenderingUnavailable(
-                f"cannot start an OpenGL context with MUJOCO_GL={backend}: {exc}. On a machine without a "
-                "display install libosmesa6 (or an EGL driver) and set MUJOCO_GL=osmesa (or egl).") from exc
+        self._renderer: mujoco.Renderer | None = open_renderer(self.model, height, width)
 
     def sync(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
         """Copy ``data``'s ``qpos``, ``qvel`` and ``act`` into the visual copy, recompute its positions and colour
