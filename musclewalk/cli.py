@@ -19,10 +19,14 @@ def _cmd_model_build(a: argparse.Namespace) -> int:
 
 
 def _cmd_model_info(a: argparse.Namespace) -> int:
-    from musclewalk.model.assets import load_model
-    from musclewalk.model.info import describe
+    from musclewalk.model.info import describe, describe_worn
 
-    print(describe(load_model(a.model)))
+    if a.device is None and a.impairment is None:
+        from musclewalk.model.assets import load_model
+
+        print(describe(load_model(a.model)))
+    else:
+        print(describe_worn(a.model, device=a.device, impairment=a.impairment))
     return 0
 
 
@@ -99,6 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=_cmd_model_build)
     i = msub.add_parser("info", help="print bodies, coordinates and muscles")
     i.add_argument("--model", default="gait14dof22musc", help="model name or MJCF path")
+    i.add_argument("--device", default=None, help="an exoskeleton worn (hip, ankle, hip_knee, hip_knee_ankle): "
+                   "lists its actuators, limits and cuffs, and the model with them")
+    i.add_argument("--impairment", default=None, help="an impairment profile (stroke_r, stroke_l, elderly, "
+                   "slow_activation) or JSON file: the muscles as impaired")
     i.set_defaults(func=_cmd_model_info)
     r = msub.add_parser("render", help="render the standing model to PNG (MUJOCO_GL=egl or osmesa)")
     r.add_argument("--model", default="gait14dof22musc", help="model name or MJCF path")
@@ -144,6 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
     add_compare_command(sub)
     control = sub.add_parser("control", help="reflex controller: CMA-ES tuning, runs, gait evaluation")
     add_control_commands(control.add_subparsers(dest="control_command", required=True))
+    from musclewalk.exo.commands import add_exo_commands
+
+    exo = sub.add_parser("exo", help="exoskeleton assistance for an impaired wearer: training, evaluation")
+    add_exo_commands(exo.add_subparsers(dest="exo_command", required=True))
     return p
 
 

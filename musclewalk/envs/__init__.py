@@ -9,6 +9,8 @@ Ids (all built from one :class:`~musclewalk.envs.config.WalkConfig`):
 - ``musclewalk/Walk3D-v2``: the 3-D gait14dof22musc (14 DoF, 22 muscles), musclewalk's physics with OpenSim's
   Thelen2003 muscles: elastic tendons (fibre length a state), exact activation dynamics (``physics="thelen"``).
 - ``musclewalk/Walk2D-v2``: the planar gait14dof22musc (9 DoF, 22 muscles), the same physics.
+- ``musclewalk/ExoWalk2D-v0``, ``musclewalk/ExoWalk3D-v0``: an exoskeleton assists an impaired wearer that walks
+  with its own controller; the action is the exo's torques (:mod:`musclewalk.exo.env`).
 - ``musclewalk/Walk3D-v1``, ``musclewalk/Walk2D-v1``: musclewalk's stepping with MuJoCo's rigid-tendon muscle
   curves fitted to Thelen's (``physics="musclewalk"``).
 - ``musclewalk/Walk3D-v0``, ``musclewalk/Walk2D-v0``: the same with ``physics="mujoco"`` (the MJCF's own
@@ -32,6 +34,14 @@ ENV_IDS: dict[str, dict[str, str]] = {
     "musclewalk/Walk3D-v0": {"model": "gait14dof22musc", "physics": "mujoco"},
     "musclewalk/Walk2D-v0": {"model": "gait14dof22musc_planar", "physics": "mujoco"},
 }
+#: The exoskeleton tasks (:class:`musclewalk.exo.env.ExoWalkEnv`: the action is the exo's torques, the wearer walks
+#: with its own controller) and the fields each sets.
+EXO_ENV_IDS: dict[str, dict[str, str]] = {
+    "musclewalk/ExoWalk2D-v0": {"model": "gait14dof22musc_planar", "physics": "thelen",
+                                "wearer": "reflex:reflex_2d_1.25_v2"},
+    "musclewalk/ExoWalk3D-v0": {"model": "gait14dof22musc", "physics": "thelen",
+                                "wearer": "reflex:reflex_3d_1.25_draft"},
+}
 #: The current version of each environment.
 DEFAULT_ENV_ID = "musclewalk/Walk3D-v2"
 
@@ -39,8 +49,12 @@ for _id, _kwargs in ENV_IDS.items():
     if _id not in gym.registry:
         gym.register(id=_id, entry_point="musclewalk.envs.walk:WalkEnv", kwargs=dict(_kwargs),
                      max_episode_steps=MAX_EPISODE_STEPS)
+for _id, _kwargs in EXO_ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point="musclewalk.exo.env:ExoWalkEnv", kwargs=dict(_kwargs),
+                     max_episode_steps=MAX_EPISODE_STEPS)
 
 __all__ = [
-    "BLOCK_NAMES", "BODIES", "DEFAULT_ENV_ID", "ENV_IDS", "IMITATION_COORDINATES", "MAX_EPISODE_STEPS", "Block",
+    "BLOCK_NAMES", "BODIES", "DEFAULT_ENV_ID", "ENV_IDS", "EXO_ENV_IDS", "IMITATION_COORDINATES", "MAX_EPISODE_STEPS", "Block",
     "ObservationLayout", "WalkConfig", "WalkEnv", "walk_layout",
 ]

@@ -57,6 +57,12 @@ class WalkConfig:
                 "None: never; early termination as in DeepMimic)"})
     target_velocity: float | None = field(default=None, metadata={
         "help": "target forward pelvis velocity (m/s); None: the reference's forward speed"})
+    impairment: str | None = field(default=None, metadata={
+        "help": "the wearer's impairment: a profile of musclewalk.model.impairments (stroke_r, stroke_l, elderly, "
+                "slow_activation) or a JSON profile file; None: healthy"})
+    device: str | None = field(default=None, metadata={
+        "help": "an exoskeleton worn (musclewalk.model.devices: hip, ankle, hip_knee, hip_knee_ankle): adds its "
+                "cuffs' mass; its torques are applied by the ExoWalk envs (here it is unpowered); None: none"})
     imitation_coordinates: tuple[str, ...] = field(default=IMITATION_COORDINATES, metadata={
         "help": "coordinates the imitation reward tracks"})
     imitation_weight: float = 0.6
@@ -86,6 +92,14 @@ class WalkConfig:
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{f} must be finite and >= 0, got {v!r}")
         object.__setattr__(self, "imitation_coordinates", tuple(self.imitation_coordinates))
+        if self.impairment is not None:
+            from musclewalk.model.impairments import load_impairment
+
+            load_impairment(self.impairment)  # a bad name or file fails here, naming it
+        if self.device is not None:
+            from musclewalk.model.devices import load_device
+
+            load_device(self.device)
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> WalkConfig:

@@ -182,6 +182,32 @@ class WalkPhysics:
 
     # -- state ---------------------------------------------------------------------------------------
     @property
+    def external(self) -> FloatArray:
+        """Generalised forces (N m, N; shape ``(nv,)``, read-only view) applied besides the muscles, as set by
+        :meth:`set_external` (zero after :meth:`reset`)."""
+        ext = self.data.qfrc_applied if self.stepper is None else self.stepper.external
+        view = ext.view()
+        view.flags.writeable = False
+        return view
+
+    def set_external(self, forces: FloatArray) -> None:
+        """Apply generalised forces ``forces`` (N m, N; shape ``(nv,)``; an exoskeleton's joint torques) besides
+        the muscles from the next :meth:`step` on, held until changed.
+
+        With musclewalk's steppers ``qfrc_applied`` also carries the muscles' damping compensation for the step
+        already prepared, so it is shifted by the change (the first sub-step sees the new forces too); with
+        ``physics='mujoco'`` it is ``qfrc_applied`` itself."""
+        f = np.asarray(forces, dtype=np.float64)
+        if f.shape != (self.model.nv,) or not np.all(np.isfinite(f)):
+            raise ValueError(f"external forces must be finite, shape ({self.model.nv},), got shape {f.shape}")
+        if self.stepper is None:
+            self.data.qfrc_applied[:] = f
+            return
+        ext = self.stepper.external
+        self.data.qfrc_applied[:] += f - ext
+        ext[:] = f
+
+    @property
     def time(self) -> float:
         return float(self.data.time)
 
@@ -192,6 +218,8 @@ class WalkPhysics:
         ground (None: keep ``pelvis_ty``), set activations, and run ``mj_forward``."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
+        if self.stepper is not None:
+            self.stepper.external[:] = 0.0
         if qpos is not None:
             d.qpos[:] = qpos
         if qvel is not None:

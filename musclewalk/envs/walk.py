@@ -83,6 +83,20 @@ def opensim_ranges(model: str) -> Mapping[str, tuple[float, float]]:
                              if c.motion_type == "rotational"})
 
 
+def wearer_spec(cfg: WalkConfig) -> mujoco.MjSpec:
+    """The model of ``cfg`` as an editable spec, with its impairment and its device's cuffs applied."""
+    spec = mujoco.MjSpec.from_file(str(resolve_model(cfg.model)))
+    if cfg.impairment is not None:
+        from musclewalk.model.impairments import apply_impairment, load_impairment
+
+        apply_impairment(spec, load_impairment(cfg.impairment))
+    if cfg.device is not None:
+        from musclewalk.model.devices import add_cuffs, load_device
+
+        add_cuffs(spec, load_device(cfg.device))
+    return spec
+
+
 class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v2``, ``Walk2D-v2``).
 
@@ -193,7 +207,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-        model = instrument(mujoco.MjSpec.from_file(str(resolve_model(cfg.model)))).compile()
+        model = instrument(wearer_spec(cfg)).compile()
         self.physics = WalkPhysics(model, physics=cfg.physics)
         ts = float(model.opt.timestep)
         n = round(cfg.control_dt / ts)

@@ -124,7 +124,7 @@ def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
         "stance_fraction_r": stance_fraction(r.time, r.vertical_grf("r"), strikes["r"], grf_threshold),
         "stance_fraction_l": stance_fraction(r.time, r.vertical_grf("l"), strikes["l"], grf_threshold),
         "step_symmetry_index": step_symmetry_index(strikes["r"], strikes["l"]),
-        "reward_terms_per_step": {k: float(np.nanmean(v)) if v.size else float("nan") for k, v in r.rewards.items()},
+        "reward_terms_per_step": {k: _nanmean(v) for k, v in r.rewards.items()},
     }
 
 

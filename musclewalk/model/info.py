@@ -47,3 +47,40 @@ def _has_joint(model: mujoco.MjModel, name: str) -> bool:
         return True
     except KeyError:
         return False
+
+
+def describe_worn(model: str, device: str | None = None, impairment: str | None = None) -> str:
+    """:func:`describe` of a model with an exoskeleton's cuffs and an impairment applied, preceded by the
+    device's actuators (coordinate, peak torque, degree of freedom), cuffs and rate limit and the impairment's
+    muscle factors."""
+    from musclewalk.model.assets import resolve_model
+    from musclewalk.model.devices import add_cuffs, device_dofs, load_device
+    from musclewalk.model.impairments import apply_impairment, load_impairment
+
+    spec = mujoco.MjSpec.from_file(str(resolve_model(model)))
+    base = float(spec.compile().body_subtreemass[0])
+    lines = []
+    if impairment is not None:
+        imp = load_impairment(impairment)
+        apply_impairment(spec, imp)
+        lines.append(f"impairment {imp.name}: {imp.description}")
+        for m, f in imp.strength.items():
+            lines.append(f"  {m:14s} max isometric force x {f:.2f}")
+        if imp.activation_time_scale != 1.0:
+            lines.append(f"  activation and deactivation time constants x {imp.activation_time_scale:.2f}")
+    dev = None
+    if device is not None:
+        dev = load_device(device)
+        add_cuffs(spec, dev)
+    m = spec.compile()
+    if dev is not None:
+        dofs = device_dofs(m, dev)
+        rate = "none" if dev.rate_limit is None else f"{dev.rate_limit:.0f} N m/s"
+        lines.append(f"device {dev.name}: {dev.description}; torque rate limit {rate}")
+        lines.append(f"  {'actuator':18s} {'peak (N m)':>10s} {'dof':>4s}")
+        for (c, t), d in zip(dev.joints, dofs):
+            lines.append(f"  {c:18s} {t:10.1f} {int(d):4d}")
+        lines.append(f"  cuffs: " + ", ".join(f"exo_cuff_{b} {w:.2f} kg" for b, w in dev.cuffs))
+        lines.append(f"  model mass {base:.3f} kg + {dev.added_mass:.3f} kg = {float(m.body_subtreemass[0]):.3f} kg")
+    lines.append(describe(m))
+    return "\n".join(lines)

@@ -41,7 +41,7 @@ def config_from_args(a: argparse.Namespace) -> Any:
     file = read_json_object(a.config) if a.config is not None else {}
     given = {k: (tuple(v) if isinstance(v, list) else v) for k, v in vars(a).items()
              if k in TrainConfig.__dataclass_fields__}
-    preset = given.get("preset", file.get("preset", "walk"))
+    preset = given.get("preset", file.get("preset", getattr(a, "default_preset", "walk")))
     source = f"{a.config} and the command line" if a.config is not None else "command line"
     try:
         cfg = TrainConfig.from_layers(str(preset), file, given, source=source)
@@ -80,16 +80,25 @@ def _cmd_train(a: argparse.Namespace) -> int:
 
 def add_act_training_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Register ``act train``."""
-    from musclewalk.configs import add_dataclass_arguments
-    from musclewalk.training.config import TrainConfig
+    add_train_parser(sub, "train", "train a PPO walking policy (raw or frozen-encoder observations)", __doc__,
+                     default_preset="walk")
 
-    t = sub.add_parser("train", help="train a PPO walking policy (raw or frozen-encoder observations)",
-                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+
+def add_train_parser(sub: argparse._SubParsersAction, name: str, help: str, description: str | None,  # type: ignore[type-arg]
+                     default_preset: str) -> argparse.ArgumentParser:
+    """A PPO training command (``act train``, ``exo train``): every TrainConfig field as an option, the
+    preset ``default_preset`` unless ``--preset`` or the config file names one."""
+    from musclewalk.configs import add_dataclass_arguments
+    from musclewalk.training.config import PRESETS, TrainConfig
+
+    t = sub.add_parser(name, help=help, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    t.set_defaults(default_preset=default_preset)
+    env_default = PRESETS[default_preset].get("env_id", TrainConfig.env_id)
     t.add_argument("--out", help="run folder to create (see musclewalk.training.run)")
     t.add_argument("--config", help="JSON file of TrainConfig fields (overridden by the options below)")
     t.add_argument("--resume", metavar="RUN", help="continue RUN from its latest checkpoint")
     t.add_argument("--env", "--env-id", dest="env_id", default=argparse.SUPPRESS,
-                   help=f"gymnasium id of the environment (default: {TrainConfig.env_id})")
+                   help=f"gymnasium id of the environment (default: {env_default})")
     from musclewalk.training.config import JSON_FIELDS
 
     for name in JSON_FIELDS:
@@ -100,3 +109,4 @@ def add_act_training_commands(sub: argparse._SubParsersAction) -> None:  # type:
     t.add_argument("--style-weight", type=float, default=None, help="w_S of --reward amp (default: 0.7)")
     t.add_argument("--goal-weight", type=float, default=None, help="w_G of --reward amp (default: 0.3)")
     t.set_defaults(func=_cmd_train)
+    return t

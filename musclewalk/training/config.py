@@ -1,6 +1,6 @@
 """The one typed configuration of a phase 2 PPO run: the single source of its defaults and of the CLI's help.
 
-Two presets (``--preset``):
+Three presets (``--preset``):
 
 - ``"walk"`` (the defaults below, for new users): a standard locomotion PPO recipe. Reference state
   initialisation and the reference phase in the observation (``env_kwargs`` ``init="reference"``,
@@ -11,7 +11,11 @@ Two presets (``--preset``):
   1024, 4 epochs, minibatch 512, gamma 0.999, GAE lambda 0.9, clip range 0.2, entropy coefficient 0.01, learning
   rate 1e-3, ``log_std_init`` 0, the env's default start and observation (``env_kwargs`` ``{}``).
 
-Both use separate policy and value MLPs of 3 hidden layers of 312 units (tanh). :meth:`TrainConfig.from_preset`
+- ``"exo"`` (``musclewalk exo train``): the walk recipe on ``musclewalk/ExoWalk2D-v0``, where the policy sets an
+  exoskeleton's torques for a wearer that walks with its own controller: initial action std ``exp(-1.5)``
+  (0.22 of the peak torques, so the exploration noise does not topple the wearer), 2M steps.
+
+All use separate policy and value MLPs of 3 hidden layers of 312 units (tanh). :meth:`TrainConfig.from_preset`
 builds a preset; the CLI's precedence is preset < ``--config FILE`` < options, and the JSON fields
 (``env_kwargs``, ``reward_kwargs``) are merged key by key across those layers.
 
@@ -62,6 +66,8 @@ PRESETS: dict[str, dict[str, Any]] = {
     "study": {"preset": "study", "env_kwargs": {}, "n_envs": 20, "total_timesteps": 10_000_000, "n_steps": 1024,
               "batch_size": 512, "n_epochs": 4, "gamma": 0.999, "gae_lambda": 0.9, "ent_coef": 0.01,
               "learning_rate": 1e-3, "log_std_init": 0.0},
+    "exo": {"preset": "exo", "env_id": "musclewalk/ExoWalk2D-v0", "log_std_init": -1.5,
+            "total_timesteps": 2_000_000},
 }
 
 
@@ -70,8 +76,9 @@ class TrainConfig:
     """Configuration of ``musclewalk act train`` (one PPO run). Every field is a ``--field-name`` option."""
 
     preset: str = field(default="walk", metadata={
-        "help": "'walk' (a locomotion recipe: reference starts, phase observation, gamma 0.99, ...) or 'study' "
-                "(Table 3.2 exactly); the other options override it"})
+        "help": "'walk' (a locomotion recipe: reference starts, phase observation, gamma 0.99, ...), 'study' "
+                "(Table 3.2 exactly) or 'exo' (exoskeleton assistance, musclewalk/ExoWalk2D-v0); the other options "
+                "override it"})
     # -- environment -------------------------------------------------------------------------------------------
     env_id: str = field(default="musclewalk/Walk3D-v2", metadata={"help": "gymnasium id of the environment"})
     env_kwargs: dict[str, Any] = field(default_factory=lambda: {"init": "reference", "phase_observation": True},

@@ -64,7 +64,9 @@ class ExcitationAction(gym.ActionWrapper):
 
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, *, max_episode_steps: int | None = None,
              action_transform: str = "clip", render_mode: str | None = None) -> gym.Env:
-    """``gymnasium.make(env_id, **env_kwargs)`` wrapped in :class:`ExcitationAction`."""
+    """``gymnasium.make(env_id, **env_kwargs)``, wrapped in :class:`ExcitationAction` when its actions are muscle
+    excitations (``Box(0, 1)``); an env whose actions are already in ``Box(-1, 1)`` (the exoskeleton's normalised
+    torques, ``musclewalk/ExoWalk2D-v0``) is returned as it is."""
     import musclewalk.envs  # noqa: F401  (registers the ids)
 
     kw = dict(env_kwargs or {})
@@ -72,7 +74,11 @@ def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, *, max_episo
         kw["max_episode_steps"] = max_episode_steps
     if render_mode is not None:
         kw["render_mode"] = render_mode
-    return ExcitationAction(gym.make(env_id, **kw), action_transform)
+    env = gym.make(env_id, **kw)
+    space = env.action_space
+    if isinstance(space, spaces.Box) and np.all(space.low == -1.0) and np.all(space.high == 1.0):
+        return env
+    return ExcitationAction(env, action_transform)
 
 
 def read_config(run_dir: str | os.PathLike[str]) -> dict[str, Any]:

@@ -1,0 +1,298 @@
+"""``musclewalk exo evaluate RUN --wearer PROFILE``: healthy unassisted vs impaired unassisted vs impaired assisted.
+
+Three conditions, each over ``episodes`` deterministic episodes (reset seeds ``seed + i``, the reference gait at
+a random phase; ``seconds`` long, default 20 s):
+
+- ``healthy_unassisted``: the wearer's controller on the unimpaired model, no device;
+- ``impaired_unassisted``: the same controller with the impairment ``PROFILE``, no device;
+- ``impaired_assisted``: the run's ExoWalk env with that impairment and its device, the trained policy setting
+  the torques (deterministic: its mean action).
+
+Per episode: survival (``duration_s``, ``walks``: the whole episode at 1.2 +/- 0.2 m/s), speed, the cumulative
+RMSE against the human reference (``cumulative_rmse_deg``, as ``act evaluate``), stance fraction per side and
+step symmetry index (:mod:`musclewalk.evaluation.metrics`), the wearer's effort (mean sum of squared
+activations per step) and its ratio to the healthy wearer's, and for the device: peak |torque| per joint
+(N m), positive and negative mechanical work per second (W). Per condition: the mean gait cycle of hip, knee and
+ankle angles (deg, both sides, from heel strike) and, assisted, of the exo torques (N m); ``cycle_rmse_to_healthy_deg``
+is the sum over those 6 angles of the RMSE between the condition's mean cycle and the healthy wearer's.
+
+Writes ``OUT/exo_evaluation.json``, ``OUT/exo_evaluation.md`` and ``OUT/exo_cycles.png`` (gait cycles and exo
+torque profiles), atomically; ``OUT`` defaults to ``RUN/exo_eval_<PROFILE>``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from musclewalk.configs import atomic_write_json, atomic_write_text
+from musclewalk.evaluation.evaluate import _nanmean, _portable, episode_metrics
+from musclewalk.evaluation.metrics import heel_strikes_from_grf, segment_cycles
+from musclewalk.evaluation.rollout import Rollout, record_episode
+
+FloatArray = NDArray[np.float64]
+
+CONDITIONS = ("healthy_unassisted", "impaired_unassisted", "impaired_assisted")
+#: The angles of the gait-cycle comparison (each side).
+CYCLE_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
+N_PHASE = 101
+SPEED_BAND_M_S = (1.0, 1.4)
+EVALUATION_JSON, EVALUATION_MD, CYCLES_PNG = "exo_evaluation.json", "exo_evaluation.md", "exo_cycles.png"
+
+
+class _WearerDriven(gym.Wrapper):  # type: ignore[type-arg]
+    """A walking env whose actions come from the wearer's own controller, restarted at every reset."""
+
+    def __init__(self, env: gym.Env, controller: Any) -> None:
+        super().__init__(env)
+        self.controller = controller
+
+    def reset(self, **kwargs: Any) -> Any:
+        out = self.env.reset(**kwargs)
+        self.controller.reset(self.env, None)
+        return out
+
+
+def _exo_frames(env: Any) -> tuple[Callable[[Any], None], dict[str, list[FloatArray]]]:
+    store: dict[str, list[FloatArray]] = {"torque": [], "speed": []}
+
+    def on_frame(e: Any) -> None:
+        u = e.unwrapped
+        store["torque"].append(np.array(u.torque, dtype=np.float64))
+        store["speed"].append(u.joint_speeds())
+
+    return on_frame, store
+
+
+def _cycles(r: Rollout, series: dict[str, FloatArray], threshold: float = 50.0) -> dict[str, FloatArray]:
+    """Mean gait cycle (shape ``(N_PHASE,)``) of each series (shape ``(T,)``), keyed ``<name>``; a name ending in
+    ``_r`` / ``_l`` is cut at that side's heel strikes. Series with fewer than 2 strikes are left out."""
+    strikes = {s: heel_strikes_from_grf(r.time, r.vertical_grf(s), threshold) for s in "rl"}
+    out = {}
+    for name, v in series.items():
+        st = strikes[name[-1]]
+        c = segment_cycles(r.time, v, st, N_PHASE)
+        if len(c):
+            out[name] = c
+    return out
+
+
+def _angles(r: Rollout) -> dict[str, FloatArray]:
+    return {f"{j}_{s}": np.rad2deg(r.coordinate(f"{j}_{s}")) for j in CYCLE_JOINTS for s in "rl"}
+
+
+def _mean_cycles(per_episode: Sequence[dict[str, FloatArray]]) -> dict[str, FloatArray]:
+    keys = sorted({k for d in per_episode for k in d})
+    return {k: np.concatenate([d[k] for d in per_episode if k in d]).mean(axis=0) for k in keys}
+
+
+def cycle_rmse_sum(cycles: dict[str, FloatArray], healthy: dict[str, FloatArray]) -> float:
+    """Sum over the angles both have of the RMSE (deg) between two mean gait cycles (shapes ``(N_PHASE,)``);
+    NaN if they share none."""
+    common = [k for k in healthy if k in cycles]
+    if not common:
+        return float("nan")
+    return float(sum(np.sqrt(np.mean((cycles[k] - healthy[k]) ** 2)) for k in common))
+
+
+def exo_episode_metrics(r: Rollout, healthy_effort: float, torque: FloatArray | None, speed: FloatArray | None,
+                        coordinates: Sequence[str], dt: float, seconds: float) -> dict[str, Any]:
+    """:func:`~musclewalk.evaluation.evaluate.episode_metrics` plus the module docstring's exo and effort figures.
+    ``torque`` / ``speed``: shape ``(T, n)`` (N m, rad/s; frame ``k`` holds what acted over step ``k``), or
+    None unassisted."""
+    m = episode_metrics(r)
+    m["walks"] = bool(not r.terminated and not r.sim_unstable and r.duration >= seconds - 1e-9
+                      and SPEED_BAND_M_S[0] <= m["speed_m_s"] <= SPEED_BAND_M_S[1])
+    a = r.activation[1:] if r.n_steps >= 1 else r.activation
+    effort = float(np.mean(np.sum(a * a, axis=1)))
+    m["wearer_effort"] = effort
+    m["wearer_effort_ratio"] = effort / healthy_effort
+    if torque is not None and speed is not None and len(torque) > 1:
+        tq, sp = torque[1:], speed[1:]
+        p = tq * sp
+        m["exo_peak_torque_N_m"] = dict(zip(coordinates, np.max(np.abs(tq), axis=0).tolist()))
+        m["exo_positive_power_W"] = float(np.sum(np.where(p > 0, p, 0.0)) * dt / r.duration)
+        m["exo_negative_power_W"] = float(np.sum(np.where(p < 0, p, 0.0)) * dt / r.duration)
+    return m
+
+
+def _summary(eps: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    keys = ("duration_s", "speed_m_s", "cumulative_rmse_deg", "stance_fraction_r", "stance_fraction_l",
+            "step_symmetry_index", "wearer_effort", "wearer_effort_ratio", "exo_positive_power_W",
+            "exo_negative_power_W")
+    out: dict[str, Any] = {"episodes": len(eps), "walks": int(sum(e["walks"] for e in eps)),
+                           "fell": int(sum(bool(e["terminated"]) for e in eps))}
+    for k in keys:
+        out[k] = _nanmean([e.get(k, float("nan")) for e in eps])
+    peaks = [e["exo_peak_torque_N_m"] for e in eps if "exo_peak_torque_N_m" in e]
+    if peaks:
+        out["exo_peak_torque_N_m"] = {c: float(max(p[c] for p in peaks)) for c in peaks[0]}
+    return out
+
+
+def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, episodes: int = 5,
+                 seconds: float = 20.0, out: str | os.PathLike[str] | None = None, seed: int = 0,
+                 checkpoint: str | None = None) -> Path:
+    """Evaluate an ``exo train`` run (module docstring) with impairment ``wearer`` (default: the run's own);
+    returns the path of ``exo_evaluation.json``."""
+    from musclewalk.envs.walk import WalkEnv
+    from musclewalk.exo.wearer import make_wearer
+    from musclewalk.model.devices import load_device
+    from musclewalk.model.impairments import load_impairment
+    from musclewalk.training.run import load_run, make_env
+
+    if episodes < 1:
+        raise ValueError(f"--episodes must be >= 1, got {episodes}")
+    if not seconds > 0:
+        raise ValueError(f"--seconds must be > 0, got {seconds}")
+    run = load_run(run_dir, checkpoint)
+    steps = int(round(seconds / 0.01))
+    probe = make_env(run.env_id, run.env_kwargs)
+    exo_cfg = probe.unwrapped.config
+    probe.close()
+    from musclewalk.exo.env import ExoConfig
+
+    if not isinstance(exo_cfg, ExoConfig):
+        raise ValueError(f"{run_dir} was not trained on an ExoWalk env ({run.env_id})")
+    profile = wearer if wearer is not None else exo_cfg.walk.impairment
+    if profile is not None:
+        load_impairment(profile)  # a bad name fails before any rollout
+    healthy_cfg = dataclasses.replace(exo_cfg.walk, impairment=None, device=None)
+    impaired_cfg = dataclasses.replace(exo_cfg.walk, impairment=profile, device=None)
+    out_dir = Path(out) if out is not None else Path(run_dir) / f"exo_eval_{Path(str(profile)).stem}"
+    out_dir.mkdir(parents=True, exist_ok=True)
+
+    results: dict[str, Any] = {}
+    cycles: dict[str, dict[str, FloatArray]] = {}
+    healthy_effort = None
+    for cond in CONDITIONS:
+        if cond == "impaired_assisted":
+            env = make_env(run.env_id, {**run.env_kwargs, "impairment": profile}, max_episode_steps=steps)
+            policy = run.predict
+            healthy_effort = float(env.unwrapped.healthy_effort)
+        else:
+            walk = WalkEnv(healthy_cfg if cond == "healthy_unassisted" else impaired_cfg)
+            env = _WearerDriven(gym.wrappers.TimeLimit(walk, steps), make_wearer(exo_cfg.wearer))
+            policy = env.controller.act
+        eps, cyc = [], []
+        try:
+            for i in range(episodes):
+                on_frame, store = _exo_frames(env) if cond == "impaired_assisted" else (None, None)
+                r = record_episode(env, policy, seed=seed + i, on_frame=on_frame)
+                tq = np.asarray(store["torque"]) if store else None
+                sp = np.asarray(store["speed"]) if store else None
+                series = _angles(r)
+                if tq is not None:
+                    coords = env.unwrapped.device.coordinates
+                    series.update({f"exo_{c}": tq[:, k] for k, c in enumerate(coords)})
+                eps.append((r, tq, sp))
+                cyc.append(_cycles(r, series))
+        finally:
+            env.close()
+        results[cond] = eps
+        cycles[cond] = _mean_cycles(cyc)
+    assert healthy_effort is not None
+    coords_all = load_device(exo_cfg.device).coordinates
+    report: dict[str, Any] = {
+        "run_dir": _portable(Path(run_dir)), "model_path": _portable(Path(run.model_path)), "env_id": run.env_id,
+        "env_kwargs": run.env_kwargs, "device": exo_cfg.device, "wearer": exo_cfg.wearer, "impairment": profile,
+        "impairment_description": load_impairment(profile).description if profile else "healthy",
+        "seconds": seconds, "episodes": episodes, "seed": seed, "healthy_effort": healthy_effort,
+        "speed_band_m_s": list(SPEED_BAND_M_S), "conditions": {},
+    }
+    for cond in CONDITIONS:
+        eps = [exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, 0.01, seconds)
+               for r, tq, sp in results[cond]]
+        report["conditions"][cond] = {
+            "summary": {**_summary(eps), "cycle_rmse_to_healthy_deg":
+                        cycle_rmse_sum(cycles[cond], cycles["healthy_unassisted"])},
+            "episode_list": eps,
+            "mean_cycles": {k: v.tolist() for k, v in cycles[cond].items()},
+        }
+    path = atomic_write_json(out_dir / EVALUATION_JSON, report)
+    atomic_write_text(out_dir / EVALUATION_MD, evaluation_markdown(report))
+    plot_cycles(report, out_dir / CYCLES_PNG)
+    return path
+
+
+def _f(x: Any, nd: int = 2) -> str:
+    return "n/a" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{nd}f}"
+
+
+def evaluation_markdown(report: dict[str, Any]) -> str:
+    """The three conditions side by side (Markdown)."""
+    c = report["conditions"]
+    rows = [("walks the whole episode at 1.2 ± 0.2 m/s", "walks", lambda v: f"{v} / {report['episodes']}"),
+            ("fell", "fell", lambda v: f"{v} / {report['episodes']}"),
+            ("episode (s)", "duration_s", _f), ("speed (m/s)", "speed_m_s", _f),
+            ("cumulative RMSE vs the human reference (deg)", "cumulative_rmse_deg", lambda v: _f(v, 1)),
+            ("gait-cycle RMSE vs the healthy wearer (deg, 6 angles)", "cycle_rmse_to_healthy_deg",
+             lambda v: _f(v, 1)),
+            ("stance fraction r", "stance_fraction_r", _f), ("stance fraction l", "stance_fraction_l", _f),
+            ("step symmetry index", "step_symmetry_index", _f),
+            ("wearer effort (sum a^2 per step)", "wearer_effort", _f),
+            ("wearer effort / healthy", "wearer_effort_ratio", _f),
+            ("exo positive power (W)", "exo_positive_power_W", lambda v: _f(v, 1)),
+            ("exo negative power (W)", "exo_negative_power_W", lambda v: _f(v, 1))]
+    lines = [f"# Exoskeleton evaluation: {report['run_dir']}", "",
+             f"Device `{report['device']}`, wearer `{report['wearer']}`, impairment `{report['impairment']}` "
+             f"({report['impairment_description']}); {report['episodes']} deterministic episodes of "
+             f"{report['seconds']:.0f} s (reset seeds {report['seed']}..{report['seed'] + report['episodes'] - 1}); "
+             f"healthy effort {report['healthy_effort']:.3f}. Means over episodes (RMSE and stance over the time "
+             "walked).", "", "| | " + " | ".join(c2.replace("_", " ") for c2 in CONDITIONS) + " |",
+             "|---|" + "---|" * len(CONDITIONS)]
+    for label, key, fmt in rows:
+        lines.append(f"| {label} | " + " | ".join(fmt(c[k]["summary"].get(key, float("nan"))) for k in CONDITIONS)
+                     + " |")
+    peaks = c["impaired_assisted"]["summary"].get("exo_peak_torque_N_m", {})
+    if peaks:
+        lines += ["", "Exo peak |torque| (N m): " + ", ".join(f"{k} {v:.1f}" for k, v in peaks.items())]
+    return "\n".join(lines) + "\n"
+
+
+def plot_cycles(report: dict[str, Any], path: Path) -> Path:
+    """Mean gait cycles of the three conditions (hip, knee, ankle; right and left) and the exo torque profiles."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from musclewalk.configs import atomic_write_bytes
+
+    fig, axes = plt.subplots(2, 4, figsize=(16, 7), constrained_layout=True)
+    x = np.linspace(0, 100, N_PHASE)
+    colours = {"healthy_unassisted": "k", "impaired_unassisted": "tab:red", "impaired_assisted": "tab:blue"}
+    for row, side in enumerate("rl"):
+        for col, j in enumerate(CYCLE_JOINTS):
+            ax = axes[row, col]
+            for cond in CONDITIONS:
+                cyc = report["conditions"][cond]["mean_cycles"].get(f"{j}_{side}")
+                if cyc is not None:
+                    ax.plot(x, cyc, color=colours[cond], label=cond.replace("_", " "))
+            ax.set_title(f"{j}_{side}")
+            ax.set_xlabel("% gait cycle (from heel strike)")
+            ax.set_ylabel("deg")
+        ax = axes[row, 3]
+        for name, cyc in report["conditions"]["impaired_assisted"]["mean_cycles"].items():
+            if name.startswith("exo_") and name.endswith(f"_{side}"):
+                ax.plot(x, cyc, label=name[4:])
+        ax.set_title(f"exo torque, {'right' if side == 'r' else 'left'} (assisted)")
+        ax.set_xlabel("% gait cycle")
+        ax.set_ylabel("N m")
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7)
+    if axes[0, 0].get_legend_handles_labels()[0]:
+        axes[0, 0].legend(fontsize=7)
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return atomic_write_bytes(path, buf.getvalue())

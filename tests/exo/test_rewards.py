@@ -1,0 +1,27 @@
+import math
+
+import pytest
+
+from musclewalk.exo.rewards import joint_power, participation_reward, torque_cost, total_exo_reward
+
+
+def test_participation_is_capped_share_of_healthy_effort():
+    assert participation_reward(1.5, 3.0) == 0.5
+    assert participation_reward(4.0, 3.0) == 1.0
+    assert participation_reward(-1.0, 3.0) == 0.0
+    with pytest.raises(ValueError, match="healthy_effort"):
+        participation_reward(1.0, 0.0)
+
+
+def test_torque_cost_and_power_by_hand():
+    # (30/60)^2 = 0.25, (-50/50)^2 = 1 -> mean 0.625
+    assert torque_cost([30.0, -50.0], [60.0, 50.0]) == pytest.approx(0.625)
+    # powers 30*2 = 60 W, -50*1 = -50 W, 10*-3 = -30 W
+    assert joint_power([30.0, -50.0, 10.0], [2.0, 1.0, -3.0]) == (60.0, -80.0)
+
+
+def test_total_reward_by_hand():
+    r = total_exo_reward(0.8, 0.5, 1.0, 0.25, 0.5, 0.3, 0.2, 0.2)
+    assert r == pytest.approx(0.4 + 0.15 + 0.2 - 0.05)
+    with pytest.raises(ValueError):
+        total_exo_reward(math.nan, 0, 0, 0, 1, 1, 1, 1)
