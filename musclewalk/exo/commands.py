@@ -18,7 +18,7 @@ def _cmd_evaluate(a: argparse.Namespace) -> int:
     from musclewalk.exo.evaluate import exo_evaluate
 
     path = exo_evaluate(a.run, a.wearer, episodes=a.episodes, seconds=a.seconds, out=a.out, seed=a.seed,
-                        checkpoint=a.checkpoint)
+                        checkpoint=a.checkpoint, phases=a.phases, random_phases=a.random_phases)
     print(path.with_name("exo_evaluation.md").read_text())
     print(f"written: {path}")
     return 0
@@ -37,6 +37,9 @@ def add_exo_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[t
     e.add_argument("--episodes", type=int, default=5, help="episodes per condition (default 5)")
     e.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
     e.add_argument("--seed", type=int, default=0, help="first reset seed (default 0)")
+    e.add_argument("--phases", type=float, nargs="+", default=None,
+                   help="start phase of each episode (default: evenly spaced, i / episodes)")
+    e.add_argument("--random-phases", action="store_true", help="a random start phase per reset seed instead")
     e.add_argument("--checkpoint", default=None, help="a checkpoint of the run instead of its final model")
     e.add_argument("--out", default=None, help="output folder (default RUN/exo_eval_PROFILE)")
     e.set_defaults(func=_cmd_evaluate)

@@ -1,7 +1,9 @@
 """``musclewalk exo evaluate RUN --wearer PROFILE``: healthy unassisted vs impaired unassisted vs impaired assisted.
 
-Three conditions, each over ``episodes`` deterministic episodes (reset seeds ``seed + i``, the reference gait at
-a random phase; ``seconds`` long, default 20 s):
+Three conditions, each over the same ``episodes`` deterministic episodes (reset seeds ``seed + i``; ``seconds``
+long, default 20 s), starting from the reference gait at the phases ``phases`` (default evenly spaced over the
+cycle, ``i / episodes``: 0, 0.2, 0.4, 0.6, 0.8 for 5; ``random_phases=True``: a random phase per seed, as in
+training):
 
 - ``healthy_unassisted``: the wearer's controller on the unimpaired model, no device;
 - ``impaired_unassisted``: the same controller with the impairment ``PROFILE``, no device;
@@ -11,7 +13,9 @@ a random phase; ``seconds`` long, default 20 s):
 Per episode: survival (``duration_s``, ``walks``: the whole episode at 1.2 +/- 0.2 m/s), speed, the cumulative
 RMSE against the human reference (``cumulative_rmse_deg``, as ``act evaluate``), stance fraction per side and
 step symmetry index (:mod:`musclewalk.evaluation.metrics`), the wearer's effort (mean sum of squared
-activations per step) and its ratio to the healthy wearer's, and for the device: peak |torque| per joint
+activations per step) and its ratio to the healthy wearer's, a metabolic estimate (Umberger 2003 with Uchida
+2016's changes, :func:`metabolic_figures`: mean power, W/kg of the wearer's own mass, and cost of transport), and
+for the device: peak |torque| per joint
 (N m), positive and negative mechanical work per second (W). Per condition: the mean gait cycle of hip, knee and
 ankle angles (deg, both sides, from heel strike) and, assisted, of the exo torques (N m); ``cycle_rmse_to_healthy_deg``
 is the sum over those 6 angles of the RMSE between the condition's mean cycle and the healthy wearer's.
@@ -47,6 +51,20 @@ SPEED_BAND_M_S = (1.0, 1.4)
 EVALUATION_JSON, EVALUATION_MD, CYCLES_PNG = "exo_evaluation.json", "exo_evaluation.md", "exo_cycles.png"
 
 
+class _FixedPhase(gym.Wrapper):  # type: ignore[type-arg]
+    """Resets at the reference phase :attr:`phase` (None: the env's own choice)."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.phase: float | None = None
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        opts = dict(options or {})
+        if self.phase is not None:
+            opts.setdefault("phase", self.phase)
+        return self.env.reset(seed=seed, options=opts)
+
+
 class _WearerDriven(gym.Wrapper):  # type: ignore[type-arg]
     """A walking env whose actions come from the wearer's own controller, restarted at every reset."""
 
@@ -60,15 +78,37 @@ class _WearerDriven(gym.Wrapper):  # type: ignore[type-arg]
         return out
 
 
-def _exo_frames(env: Any) -> tuple[Callable[[Any], None], dict[str, list[FloatArray]]]:
-    store: dict[str, list[FloatArray]] = {"torque": [], "speed": []}
+def _frames(exo: bool) -> tuple[Callable[[Any], None], dict[str, list[FloatArray]]]:
+    """An ``on_frame`` recorder of the wearer's 296-dim observation (float64) and, with ``exo``, the applied exo
+    torques (N m) and the driven coordinates' speeds (rad/s)."""
+    store: dict[str, list[FloatArray]] = {"obs": [], "torque": [], "speed": []}
 
     def on_frame(e: Any) -> None:
         u = e.unwrapped
-        store["torque"].append(np.array(u.torque, dtype=np.float64))
-        store["speed"].append(u.joint_speeds())
+        store["obs"].append(np.array(u.physics.observation(), dtype=np.float64))
+        if exo:
+            store["torque"].append(np.array(u.torque, dtype=np.float64))
+            store["speed"].append(u.joint_speeds())
 
     return on_frame, store
+
+
+def metabolic_figures(obs: FloatArray, physics: Any, muscle_mass_kg: FloatArray, body_mass_kg: float,
+                      distance_m: float, dt: float) -> dict[str, float]:
+    """Umberger (2003) / Uchida (2016) metabolic estimate of one episode (:mod:`musclewalk.evaluation.metabolics`)
+    from the wearer's observations ``obs`` (shape ``(T, 296)``; frames 1.. are the steps), with the excitation
+    taken as the activation, each muscle's mass that of the *unimpaired* anatomy ``muscle_mass_kg`` (shape
+    ``(22,)``, kg: weakness is modelled as less force, not less muscle) and the basal rate of ``body_mass_kg``:
+    mean whole-body power (W), per kg (W/kg) and the cost of transport (J/(kg m), NaN if it did not move on)."""
+    from musclewalk.evaluation.metabolics import cost_of_transport, metabolic_power, rates_from_observations
+
+    thelen = getattr(physics.stepper, "thelen", None)
+    rates = rates_from_observations(obs[1:], physics.layout, physics.muscle_parameters, thelen=thelen,
+                                    muscle_mass_kg=muscle_mass_kg)
+    power = metabolic_power(rates, body_mass_kg)
+    cot = (cost_of_transport(power, dt, distance_m, body_mass_kg) if distance_m > 0.1 else float("nan"))
+    return {"metabolic_power_W": float(power.mean()), "metabolic_power_W_per_kg": float(power.mean() / body_mass_kg),
+            "cost_of_transport_J_per_kg_m": cot}
 
 
 def _cycles(r: Rollout, series: dict[str, FloatArray], threshold: float = 50.0) -> dict[str, FloatArray]:
@@ -125,7 +165,8 @@ def exo_episode_metrics(r: Rollout, healthy_effort: float, torque: FloatArray | 
 
 def _summary(eps: Sequence[dict[str, Any]]) -> dict[str, Any]:
     keys = ("duration_s", "speed_m_s", "cumulative_rmse_deg", "stance_fraction_r", "stance_fraction_l",
-            "step_symmetry_index", "wearer_effort", "wearer_effort_ratio", "exo_positive_power_W",
+            "step_symmetry_index", "wearer_effort", "wearer_effort_ratio", "metabolic_power_W",
+            "metabolic_power_W_per_kg", "cost_of_transport_J_per_kg_m", "exo_positive_power_W",
             "exo_negative_power_W")
     out: dict[str, Any] = {"episodes": len(eps), "walks": int(sum(e["walks"] for e in eps)),
                            "fell": int(sum(bool(e["terminated"]) for e in eps))}
@@ -139,7 +180,8 @@ def _summary(eps: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, episodes: int = 5,
                  seconds: float = 20.0, out: str | os.PathLike[str] | None = None, seed: int = 0,
-                 checkpoint: str | None = None) -> Path:
+                 checkpoint: str | None = None, phases: Sequence[float] | None = None,
+                 random_phases: bool = False) -> Path:
     """Evaluate an ``exo train`` run (module docstring) with impairment ``wearer`` (default: the run's own);
     returns the path of ``exo_evaluation.json``."""
     from musclewalk.envs.walk import WalkEnv
@@ -152,6 +194,13 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
     if not seconds > 0:
         raise ValueError(f"--seconds must be > 0, got {seconds}")
+    if phases is not None and random_phases:
+        raise ValueError("give either phases or random_phases, not both")
+    if phases is not None and len(phases) != episodes:
+        raise ValueError(f"--phases has {len(phases)} values for {episodes} episodes")
+    starts: list[float | None] = ([None] * episodes if random_phases else
+                                  [float(p) % 1.0 for p in phases] if phases is not None else
+                                  [i / episodes for i in range(episodes)])
     run = load_run(run_dir, checkpoint)
     steps = int(round(seconds / 0.01))
     probe = make_env(run.env_id, run.env_kwargs)
@@ -169,30 +218,46 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
     out_dir = Path(out) if out is not None else Path(run_dir) / f"exo_eval_{Path(str(profile)).stem}"
     out_dir.mkdir(parents=True, exist_ok=True)
 
+    from musclewalk.evaluation.metabolics import muscle_mass
+
+    anatomy = WalkEnv(healthy_cfg)
+    hp = anatomy.physics.muscle_parameters
+    healthy_mass = muscle_mass(hp.max_isometric_force, hp.optimal_fiber_length)
+    human_mass = float(anatomy.physics.model.body_subtreemass[0])
+    anatomy.close()
     results: dict[str, Any] = {}
     cycles: dict[str, dict[str, FloatArray]] = {}
     healthy_effort = None
     for cond in CONDITIONS:
         if cond == "impaired_assisted":
-            env = make_env(run.env_id, {**run.env_kwargs, "impairment": profile}, max_episode_steps=steps)
+            fixed = _FixedPhase(make_env(run.env_id, {**run.env_kwargs, "impairment": profile},
+                                         max_episode_steps=steps))
+            env: gym.Env = fixed
             policy = run.predict
             healthy_effort = float(env.unwrapped.healthy_effort)
         else:
             walk = WalkEnv(healthy_cfg if cond == "healthy_unassisted" else impaired_cfg)
-            env = _WearerDriven(gym.wrappers.TimeLimit(walk, steps), make_wearer(exo_cfg.wearer))
+            fixed = _FixedPhase(gym.wrappers.TimeLimit(walk, steps))
+            env = _WearerDriven(fixed, make_wearer(exo_cfg.wearer))
             policy = env.controller.act
         eps, cyc = [], []
         try:
             for i in range(episodes):
-                on_frame, store = _exo_frames(env) if cond == "impaired_assisted" else (None, None)
+                fixed.phase = starts[i]
+                assisted = cond == "impaired_assisted"
+                on_frame, store = _frames(assisted)
                 r = record_episode(env, policy, seed=seed + i, on_frame=on_frame)
-                tq = np.asarray(store["torque"]) if store else None
-                sp = np.asarray(store["speed"]) if store else None
+                tq = np.asarray(store["torque"]) if assisted else None
+                sp = np.asarray(store["speed"]) if assisted else None
+                tx = r.coordinate_names.index("pelvis_tx")
+                metabolic = metabolic_figures(np.asarray(store["obs"]), env.unwrapped.physics, healthy_mass,
+                                              human_mass, float(r.coordinates[-1, tx] - r.coordinates[0, tx]),
+                                              float(env.unwrapped.dt))
                 series = _angles(r)
                 if tq is not None:
                     coords = env.unwrapped.device.coordinates
                     series.update({f"exo_{c}": tq[:, k] for k, c in enumerate(coords)})
-                eps.append((r, tq, sp))
+                eps.append((r, tq, sp, metabolic))
                 cyc.append(_cycles(r, series))
         finally:
             env.close()
@@ -204,12 +269,14 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
         "run_dir": _portable(Path(run_dir)), "model_path": _portable(Path(run.model_path)), "env_id": run.env_id,
         "env_kwargs": run.env_kwargs, "device": exo_cfg.device, "wearer": exo_cfg.wearer, "impairment": profile,
         "impairment_description": load_impairment(profile).description if profile else "healthy",
-        "seconds": seconds, "episodes": episodes, "seed": seed, "healthy_effort": healthy_effort,
+        "seconds": seconds, "episodes": episodes, "seed": seed, "start_phases": starts,
+        "wearer_mass_kg": human_mass,
+        "healthy_effort": healthy_effort,
         "speed_band_m_s": list(SPEED_BAND_M_S), "conditions": {},
     }
     for cond in CONDITIONS:
-        eps = [exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, 0.01, seconds)
-               for r, tq, sp in results[cond]]
+        eps = [{**exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, 0.01, seconds), **met}
+               for r, tq, sp, met in results[cond]]
         report["conditions"][cond] = {
             "summary": {**_summary(eps), "cycle_rmse_to_healthy_deg":
                         cycle_rmse_sum(cycles[cond], cycles["healthy_unassisted"])},
@@ -226,6 +293,10 @@ def _f(x: Any, nd: int = 2) -> str:
     return "n/a" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{nd}f}"
 
 
+def _phases(starts: Sequence[float | None]) -> str:
+    return "random" if any(p is None for p in starts) else ", ".join(f"{p:.2f}" for p in starts)
+
+
 def evaluation_markdown(report: dict[str, Any]) -> str:
     """The three conditions side by side (Markdown)."""
     c = report["conditions"]
@@ -239,12 +310,15 @@ def evaluation_markdown(report: dict[str, Any]) -> str:
             ("step symmetry index", "step_symmetry_index", _f),
             ("wearer effort (sum a^2 per step)", "wearer_effort", _f),
             ("wearer effort / healthy", "wearer_effort_ratio", _f),
+            ("metabolic power, Umberger (W/kg)", "metabolic_power_W_per_kg", _f),
+            ("metabolic cost of transport (J/(kg m))", "cost_of_transport_J_per_kg_m", _f),
             ("exo positive power (W)", "exo_positive_power_W", lambda v: _f(v, 1)),
             ("exo negative power (W)", "exo_negative_power_W", lambda v: _f(v, 1))]
     lines = [f"# Exoskeleton evaluation: {report['run_dir']}", "",
              f"Device `{report['device']}`, wearer `{report['wearer']}`, impairment `{report['impairment']}` "
              f"({report['impairment_description']}); {report['episodes']} deterministic episodes of "
-             f"{report['seconds']:.0f} s (reset seeds {report['seed']}..{report['seed'] + report['episodes'] - 1}); "
+             f"{report['seconds']:.0f} s (reset seeds {report['seed']}..{report['seed'] + report['episodes'] - 1}, start "
+             f"phases {_phases(report['start_phases'])}); "
              f"healthy effort {report['healthy_effort']:.3f}. Means over episodes (RMSE and stance over the time "
              "walked).", "", "| | " + " | ".join(c2.replace("_", " ") for c2 in CONDITIONS) + " |",
              "|---|" + "---|" * len(CONDITIONS)]

@@ -150,7 +150,9 @@ def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) 
     from musclewalk.training.callbacks import AtomicCheckpointCallback, CriticWarmupCallback, RewardTermsCallback
 
     extra = None if plugin is None else plugin.save
-    own = [RewardTermsCallback(), AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints,
+    from musclewalk.training.vec import logged_terms
+
+    own = [RewardTermsCallback(logged_terms(config.env_id)), AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints,
                                                            extra)]
     if config.critic_warmup_steps > 0:
         own.append(CriticWarmupCallback(config.critic_warmup_steps))

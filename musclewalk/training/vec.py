@@ -38,6 +38,19 @@ REWARD_TERMS: tuple[str, ...] = ("reward_imitation", "reward_goal", "reward_effo
 #: The Monitor CSV's extra columns.
 MONITOR_KEYWORDS: tuple[str, ...] = tuple(f"ep_{k}" for k in REWARD_TERMS)
 
+
+def logged_terms(env_id: str) -> tuple[str, ...]:
+    """The per-step info terms logged for ``env_id``: its env class's ``LOGGED_TERMS`` (the exoskeleton task's
+    own), else :data:`REWARD_TERMS`."""
+    import musclewalk.envs  # noqa: F401  (registers the ids)
+
+    try:
+        entry = gym.spec(env_id).entry_point
+    except gym.error.Error:
+        return REWARD_TERMS
+    cls = gym.envs.registration.load_env_creator(entry) if isinstance(entry, str) else entry
+    return tuple(getattr(cls, "LOGGED_TERMS", REWARD_TERMS))
+
 class TermMeans:
     """Running means of named scalar terms read from step infos: a missing, None or non-finite value is left
     out of its term's mean (NaN if a term was never seen)."""
@@ -102,7 +115,8 @@ def _worker_env(config: TrainConfig, monitor_file: str | None,
         raise ValueError(f"env_kwargs {config.env_kwargs}: {exc}") from exc
     if env_wrapper is not None:
         env = env_wrapper(env)
-    return Monitor(RewardTermStats(env), monitor_file, info_keywords=MONITOR_KEYWORDS)
+    terms = logged_terms(config.env_id)
+    return Monitor(RewardTermStats(env, terms), monitor_file, info_keywords=tuple(f"ep_{k}" for k in terms))
 
 
 def make_vec_env(config: TrainConfig, run_dir: str | os.PathLike[str] | None, *, seed: int | None = None,

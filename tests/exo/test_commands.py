@@ -16,16 +16,18 @@ def test_exo_train_then_evaluate_tiny(tmp_path, capsys):
     capsys.readouterr()
     out = tmp_path / "eval"
     assert main(["exo", "evaluate", str(run), "--wearer", "stroke_l", "--episodes", "1", "--seconds", "0.3",
-                 "--out", str(out)]) == 0
+                 "--phases", "0.25", "--out", str(out)]) == 0
     printed = capsys.readouterr().out
     assert "| walks the whole episode" in printed and "impaired assisted" in printed
     rep = json.loads((out / "exo_evaluation.json").read_text())
-    assert rep["impairment"] == "stroke_l" and rep["device"] == "ankle"
+    assert rep["impairment"] == "stroke_l" and rep["device"] == "ankle" and rep["start_phases"] == [0.25]
     assert set(rep["conditions"]) == {"healthy_unassisted", "impaired_unassisted", "impaired_assisted"}
     for cond, c in rep["conditions"].items():
         ep = c["episode_list"][0]
         assert ep["steps"] == 30 and ep["duration_s"] == 0.3
         assert ep["wearer_effort"] > 0 and ep["wearer_effort_ratio"] == ep["wearer_effort"] / 3.0
+        # Umberger: above the 1.2 W/kg basal rate, below a sprint's
+        assert 1.2 < ep["metabolic_power_W_per_kg"] < 30.0
     peaks = rep["conditions"]["impaired_assisted"]["episode_list"][0]["exo_peak_torque_N_m"]
     assert set(peaks) == {"ankle_angle_r", "ankle_angle_l"} and all(0 <= v <= 50.0 for v in peaks.values())
     assert "exo_peak_torque_N_m" not in rep["conditions"]["impaired_unassisted"]["episode_list"][0]
@@ -50,3 +52,32 @@ def test_model_info_device_and_impairment(capsys):
     assert "+ 3.500 kg" in out
     assert main(["model", "info", "--device", "knee"]) == 2
     assert "unknown device 'knee'" in capsys.readouterr().err
+
+
+def test_exo_notebook_executes(tmp_path, monkeypatch):
+    import os
+    from pathlib import Path
+
+    import nbformat
+    from nbclient import NotebookClient
+
+    from musclewalk.exo.evaluate import exo_evaluate
+
+    run = tmp_path / "exo"
+    assert main(["exo", "train", "--out", str(run), "--n-envs", "1", "--n-steps", "32", "--batch-size", "32",
+                 "--n-epochs", "1", "--total-timesteps", "32", "--no-progress-bar", "--env-kwargs",
+                 '{"device": "hip", "healthy_effort": 3.0}']) == 0
+    out = tmp_path / "ev"
+    exo_evaluate(run, "stroke_r", episodes=2, seconds=0.5, out=out)
+    path = Path(__file__).resolve().parents[2] / "notebooks" / "exo_assistance.ipynb"
+    nb = nbformat.read(str(path), as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(not c.outputs and c.execution_count is None for c in code)  # committed stripped
+    monkeypatch.setenv("MUSCLEWALK_EXO_EVALUATION", str(out))
+    monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
+    NotebookClient(nb, timeout=120, kernel_name="python3",
+                   resources={"metadata": {"path": str(tmp_path)}}).execute(env=dict(os.environ))
+    outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 2
+    assert "metabolic" in "".join(o.get("text", "") for o in outputs)

@@ -25,3 +25,28 @@ def test_total_reward_by_hand():
     assert r == pytest.approx(0.4 + 0.15 + 0.2 - 0.05)
     with pytest.raises(ValueError):
         total_exo_reward(math.nan, 0, 0, 0, 1, 1, 1, 1)
+
+
+def test_step_timer_symmetry_by_hand():
+    from musclewalk.exo.rewards import StepTimer
+
+    st = StepTimer()
+    # 100 Hz samples: right strikes at 0.50 and 1.60 s, left at 1.00 s (foot unloaded 0.2 s before each strike)
+    def load(t, strikes):
+        return 700.0 if any(s <= t < s + 0.3 for s in strikes) else 0.0
+
+    struck = []
+    for k in range(200):
+        t = k * 0.01
+        side = st.update(t, load(t, [0.5, 1.6]), load(t, [1.0]))
+        if side:
+            struck.append((round(t, 2), side))
+    assert struck == [(0.5, "r"), (1.0, "l"), (1.6, "r")]
+    # left step 1.0 - 0.5 = 0.5 s, right step 1.6 - 1.0 = 0.6 s: 2 * 0.1 / 1.1
+    assert st.symmetry == pytest.approx(2 * 0.1 / 1.1)
+    st.reset()
+    assert st.symmetry == 0.0
+
+
+def test_total_reward_symmetry_term_is_capped():
+    assert total_exo_reward(0, 0, 0, 0, 1, 1, 1, 1, symmetry=3.0, symmetry_weight=0.5) == -0.5
