@@ -207,6 +207,16 @@ class WalkPhysics:
         self.data.qfrc_applied[:] += f - ext
         ext[:] = f
 
+    def set_external_at(self, dofs: NDArray[np.intp], values: FloatArray) -> None:
+        """:meth:`set_external` of the degrees of freedom ``dofs`` only (shape ``(k,)`` each; the others keep
+        theirs): the per-step path of an exoskeleton's torques. ``values`` must be finite (not checked here)."""
+        if self.stepper is None:
+            self.data.qfrc_applied[dofs] = values
+            return
+        ext = self.stepper.external
+        self.data.qfrc_applied[dofs] += values - ext[dofs]
+        ext[dofs] = values
+
     @property
     def time(self) -> float:
         return float(self.data.time)

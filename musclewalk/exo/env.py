@@ -182,8 +182,11 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.observation_structure = self.observation_layout.structure()
         self.action_space = spaces.Box(-1.0, 1.0, (n,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.observation_layout.size,), np.float32)
-        self._forces = np.zeros(p.model.nv)
         self.torque = np.zeros(n)  # N m, applied over the last step
+        m = p.model
+        self._qadr = m.jnt_qposadr[m.dof_jntid[self._dofs]].astype(np.intp)
+        self._obs = np.zeros(self.observation_layout.size, dtype=np.float32)
+        self._nw = self.walk.observation_layout.size
         self._wearer_obs = np.zeros(self.walk.observation_layout.size, dtype=np.float32)
         WL = self.walk.observation_layout
         self._grf_y = (WL.index("foot_r_force", "y"), WL.index("foot_l_force", "y"))
@@ -216,8 +219,7 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     def joint_positions(self) -> FloatArray:
         """Positions of the driven coordinates (rad), shape ``(n,)``, device order."""
-        m = self.walk.physics.model
-        return self.walk.physics.data.qpos[m.jnt_qposadr[m.dof_jntid[self._dofs]]].copy()
+        return self.walk.physics.data.qpos[self._qadr]
 
     # -- gymnasium API ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -226,7 +228,6 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         obs, info = self.walk.reset(seed=seed, options=options)
         self.wearer.reset(self.walk, self.np_random)
         self.torque[:] = 0.0
-        self._forces[:] = 0.0
         self._wearer_obs = obs
         self.steps.reset()
         return self._observation(obs), info
@@ -240,8 +241,7 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(f"action contains NaN or inf at {np.flatnonzero(~np.isfinite(a)).tolist()}")
         command = np.clip(a, -1.0, 1.0) * self._peak
         self.torque = np.clip(rate_limited(self.torque, command, self._max_step), -self._peak, self._peak)
-        self._forces[self._dofs] = self.torque
-        self.walk.physics.set_external(self._forces)
+        self.walk.physics.set_external_at(self._dofs, self.torque)
         excitation = self.wearer.act(self._wearer_obs)
         obs, _, terminated, truncated, winfo = self.walk.step(excitation)
         self._wearer_obs = obs
@@ -275,6 +275,10 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.walk.close()
 
     def _observation(self, wearer_obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        return np.concatenate([wearer_obs, self.joint_positions().astype(np.float32),
-                               self.joint_speeds().astype(np.float32),
-                               (self.torque / self._peak).astype(np.float32)])
+        out, nw, k = self._obs, self._nw, len(self._dofs)
+        out[:nw] = wearer_obs
+        d = self.walk.physics.data
+        out[nw:nw + k] = d.qpos[self._qadr]
+        out[nw + k:nw + 2 * k] = d.qvel[self._dofs]
+        out[nw + 2 * k:] = self.torque / self._peak
+        return out.copy()

@@ -40,14 +40,20 @@ def torque_cost(torque: ArrayLike, peak_torque: ArrayLike) -> float:
     """``mean((torque / peak_torque)^2)``: the exoskeleton's normalised torque effort (N m over N m), in [0, 1]
     for torques within their limits."""
     r = np.asarray(torque, dtype=np.float64) / np.asarray(peak_torque, dtype=np.float64)
-    return float(np.dot(r, r) / r.size)
+    return float(r @ r) / r.size
 
 
 def joint_power(torque: ArrayLike, speed: ArrayLike) -> tuple[float, float]:
     """``(positive, negative)`` mechanical power (W) of joint torques (N m) at joint speeds (rad/s), summed over
     the joints: the exoskeleton's positive work rate and its absorbed (braking) rate, the latter <= 0."""
-    p = np.asarray(torque, dtype=np.float64) * np.asarray(speed, dtype=np.float64)
-    return float(np.sum(p[p > 0])), float(np.sum(p[p < 0]))
+    pos = neg = 0.0
+    for t, w in zip(np.asarray(torque, dtype=np.float64).tolist(), np.asarray(speed, dtype=np.float64).tolist()):
+        p = t * w
+        if p > 0:
+            pos += p
+        else:
+            neg += p
+    return pos, neg
 
 
 class StepTimer:
