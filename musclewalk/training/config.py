@@ -336,9 +336,24 @@ def policy_kwargs(config: TrainConfig | Mapping[str, Any], encoder_dir: str | os
     if encoder_dir is not None:
         from musclewalk.encoders.features import frozen_encoder_policy_kwargs
 
-        phase = bool(dict(get("env_kwargs")).get("phase_observation", False))
-        kw = frozen_encoder_policy_kwargs(str(encoder_dir), passthrough=PHASE_SIZE if phase else 0, **kw)
+        kw = frozen_encoder_policy_kwargs(str(encoder_dir), passthrough=passthrough_size(
+            str(get("env_id")), dict(get("env_kwargs"))), **kw)
     return kw
+
+
+def passthrough_size(env_id: str, env_kwargs: Mapping[str, Any]) -> int:
+    """How many trailing observation entries a frozen encoder leaves unencoded (joined to its code): the phase
+    block (:data:`PHASE_SIZE`, with ``phase_observation``) and, on an exoskeleton task, its 3 device blocks
+    (joint positions, speeds and torques: 3 entries per driven coordinate)."""
+    n = PHASE_SIZE if env_kwargs.get("phase_observation", False) else 0
+    import musclewalk.envs as envs
+
+    if env_id in envs.EXO_ENV_IDS:
+        from musclewalk.exo.env import ExoConfig
+        from musclewalk.model.devices import load_device
+
+        n += 3 * len(load_device(str(env_kwargs.get("device", ExoConfig.device))).joints)
+    return n
 
 
 #: Size of the env's ``phase`` block (``WalkConfig.phase_observation``): sin and cos.

@@ -81,3 +81,25 @@ def test_exo_notebook_executes(tmp_path, monkeypatch):
     assert not [o for o in outputs if o.output_type == "error"]
     assert sum("image/png" in o.get("data", {}) for o in outputs) >= 2
     assert "metabolic" in "".join(o.get("text", "") for o in outputs)
+
+
+def test_exo_train_through_a_frozen_encoder(tmp_path):
+    """The encoder sees the wearer's 296 entries; the phase and the 3 x 2 device entries are joined to its code."""
+    import numpy as np
+
+    from musclewalk.encoders import make_encoder
+    from musclewalk.encoders.features import FrozenEncoderExtractor
+    from musclewalk.training.config import TrainConfig
+    from musclewalk.training.train import train
+
+    rng = np.random.default_rng(0)
+    x = (rng.normal(size=(200, 296)) * rng.uniform(0.1, 10.0, 296)).astype(np.float32)
+    enc = make_encoder("pca", {"latent_dim": 8}).fit(x, x[:50]).save(tmp_path / "pca8")
+    cfg = TrainConfig.from_preset("exo", encoder=str(enc), n_envs=1, n_steps=32, batch_size=32, n_epochs=1,
+                                  total_timesteps=32, progress_bar=False,
+                                  env_kwargs={"device": "ankle", "healthy_effort": 3.0})
+    res = train(cfg, tmp_path / "run")
+    from musclewalk.training.run import load_run
+
+    fx = load_run(res.run_dir).model.policy.features_extractor
+    assert isinstance(fx, FrozenEncoderExtractor) and fx.passthrough == 2 + 6 and fx.features_dim == 8 + 8

@@ -109,3 +109,15 @@ def test_healthy_effort_is_the_unimpaired_walkers():
         eff.append(info["effort"])
     assert e == pytest.approx(np.mean(eff), rel=1e-12)
     assert 1.0 < e < 10.0
+
+
+@pytest.mark.parametrize("env_id", ["musclewalk/ExoWalk2D-v0", "musclewalk/ExoWalk3D-v0"])
+def test_every_exo_id_steps_within_its_spaces(env_id):
+    env = gym.make(env_id, **FAST)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    for _ in range(3):
+        obs, r, term, trunc, info = env.step(env.action_space.sample())
+        assert env.observation_space.contains(obs) and np.isfinite(r)
+    assert env.unwrapped.walk.physics.model.body("exo_cuff_femur_r").mass[0] == pytest.approx(1.0)
+    env.close()
