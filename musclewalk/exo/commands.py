@@ -33,7 +33,7 @@ def add_exo_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[t
     e = sub.add_parser("evaluate", help="healthy unassisted vs impaired unassisted vs impaired assisted")
     e.add_argument("run", help="an exo train run folder")
     e.add_argument("--wearer", default=None, help="impairment profile (stroke_r, stroke_l, elderly, "
-                   "slow_activation) or a JSON profile; default: the run's own")
+                   "slow_activation), a JSON profile, or 'healthy' (none); default: the run's own")
     e.add_argument("--episodes", type=int, default=5, help="episodes per condition (default 5)")
     e.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
     e.add_argument("--seed", type=int, default=0, help="first reset seed (default 0)")

@@ -51,6 +51,9 @@ class ExoConfig:
         "help": "weight of the wearer's own effort, min(1, effort / healthy effort): assist as needed"})
     torque_weight: float = field(default=0.2, metadata={
         "help": "weight of the exo's normalised torque, mean((tau / tau_peak)^2)"})
+    effort_weight: float = field(default=0.0, metadata={
+        "help": "weight of the wearer's effort over its healthy level, effort / healthy_effort (to assist a "
+                "healthy wearer, with participation_weight 0: less effort is more reward)"})
     symmetry_weight: float = field(default=0.5, metadata={
         "help": "weight of the step-time symmetry index of the last two steps (a limp), held between heel strikes"})
     healthy_effort: float | None = field(default=None, metadata={
@@ -61,7 +64,8 @@ class ExoConfig:
     def __post_init__(self) -> None:
         load_device(self.device)
         split_wearer(self.wearer)
-        for f in ("style_weight", "goal_weight", "participation_weight", "torque_weight", "symmetry_weight"):
+        for f in ("style_weight", "goal_weight", "participation_weight", "torque_weight", "symmetry_weight",
+                  "effort_weight"):
             v = getattr(self, f)
             if not (math.isfinite(v) and v >= 0):
                 raise ValueError(f"{f} must be finite and >= 0, got {v!r}")
@@ -129,14 +133,17 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     coordinate. ``observation_layout`` names every block.
 
     ## Reward (:mod:`musclewalk.exo.rewards`; weights in :class:`ExoConfig`)
-    ``reward = 0.5 style + 0.3 goal + 0.2 participation - 0.2 torque - 0.5 min(symmetry, 1)`` with ``style`` the imitation term of the
+    ``reward = 0.5 style + 0.3 goal + 0.2 participation - 0.2 torque - 0.5 min(symmetry, 1)
+    - effort_weight * effort / healthy_effort`` (``effort_weight`` 0 by default: set it, with
+    ``participation_weight`` 0, to assist a healthy wearer towards less effort) with ``style`` the imitation term of the
     healthy human reference gait (``0.75 exp(-2 mse_pos) + 0.25 exp(-0.1 mse_vel)``), ``goal =
     exp(-8 (dvx^2 + dvz^2))`` at the target speed, ``participation = min(1, effort / healthy_effort)`` (the
     wearer's sum of squared activations over its healthy mean: assist as needed) and ``torque = mean((tau /
     tau_peak)^2)`` and ``symmetry`` the step-time symmetry index ``2 |T_r - T_l| / (T_r + T_l)`` of the last right
     and left steps (heel strikes detected online from the ground reaction forces; held between strikes, 0 until
     two steps were seen). ``info`` has the weighted terms ``reward_style``, ``reward_goal``,
-    ``reward_participation``, ``reward_torque``, ``reward_symmetry`` (they sum to the reward), the raw ``style``,
+    ``reward_participation``, ``reward_torque``, ``reward_symmetry``, ``reward_wearer_effort`` (they sum to the
+    reward), the raw ``style``, ``effort_ratio``,
     ``goal``, ``participation``, ``torque``, ``symmetry``,
     ``effort``, ``mse_pos``, ``mse_vel``, the exo's ``exo_power_positive`` / ``exo_power_negative`` (W) and the
     wearer's ``phase``, ``time``, ``pelvis_height``, ``sim_unstable``.
@@ -152,7 +159,8 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
     #: The info terms training logs (TensorBoard ``reward_terms/<name>``, Monitor ``ep_<name>``).
     LOGGED_TERMS: tuple[str, ...] = (
-        "reward_style", "reward_goal", "reward_participation", "reward_torque", "reward_symmetry", "style", "goal",
+        "reward_style", "reward_goal", "reward_participation", "reward_torque", "reward_symmetry",
+        "reward_wearer_effort", "effort_ratio", "style", "goal",
         "participation", "torque", "symmetry", "effort", "mse_pos", "mse_vel", "exo_power_positive",
         "exo_power_negative", "sim_unstable")
 
@@ -249,21 +257,24 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         cfg = self.config
         if winfo.get("sim_unstable"):
             info = {**winfo, "reward_style": 0.0, "reward_goal": 0.0, "reward_participation": 0.0,
-                    "reward_torque": 0.0, "reward_symmetry": 0.0}
+                    "reward_torque": 0.0, "reward_symmetry": 0.0, "reward_wearer_effort": 0.0}
             return out, 0.0, terminated, truncated, info
         style, goal, effort = winfo["imitation"], winfo["goal"], winfo["effort"]
         part = participation_reward(effort, self.healthy_effort)
         tq = torque_cost(self.torque, self._peak)
         self.steps.update(winfo["time"], float(obs[self._grf_y[0]]), float(obs[self._grf_y[1]]))
         sym = self.steps.symmetry
+        ratio = effort / self.healthy_effort
         reward = total_exo_reward(style, goal, part, tq, cfg.style_weight, cfg.goal_weight,
-                                  cfg.participation_weight, cfg.torque_weight, sym, cfg.symmetry_weight)
+                                  cfg.participation_weight, cfg.torque_weight, sym, cfg.symmetry_weight,
+                                  ratio, cfg.effort_weight)
         pos, neg = joint_power(self.torque, self.joint_speeds())
         info = {k: v for k, v in winfo.items() if k not in ("reward_imitation", "reward_effort")}
         info.update({"reward_style": cfg.style_weight * style, "reward_goal": cfg.goal_weight * goal,
                      "reward_participation": cfg.participation_weight * part,
                      "reward_torque": -cfg.torque_weight * tq,
                      "reward_symmetry": -cfg.symmetry_weight * min(sym, 1.0), "symmetry": sym,
+                     "reward_wearer_effort": -cfg.effort_weight * ratio, "effort_ratio": ratio,
                      "style": style, "participation": part,
                      "torque": tq, "exo_power_positive": pos, "exo_power_negative": neg})
         return out, reward, terminated, truncated, info

@@ -210,12 +210,13 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
 
     if not isinstance(exo_cfg, ExoConfig):
         raise ValueError(f"{run_dir} was not trained on an ExoWalk env ({run.env_id})")
-    profile = wearer if wearer is not None else exo_cfg.walk.impairment
+    profile = (None if wearer == "healthy" else wearer) if wearer is not None else exo_cfg.walk.impairment
     if profile is not None:
         load_impairment(profile)  # a bad name fails before any rollout
     healthy_cfg = dataclasses.replace(exo_cfg.walk, impairment=None, device=None)
     impaired_cfg = dataclasses.replace(exo_cfg.walk, impairment=profile, device=None)
-    out_dir = Path(out) if out is not None else Path(run_dir) / f"exo_eval_{Path(str(profile)).stem}"
+    out_dir = (Path(out) if out is not None else
+               Path(run_dir) / f"exo_eval_{Path(profile).stem if profile is not None else 'healthy'}")
     out_dir.mkdir(parents=True, exist_ok=True)
 
     from musclewalk.evaluation.metabolics import muscle_mass

@@ -8,14 +8,15 @@
     torque        = mean_j (tau_j / tau_peak_j)^2                         in [0, 1]
     symmetry      = 2 |T_r - T_l| / (T_r + T_l) of the last right and left steps       (StepTimer), held
     reward        = w_style style + w_goal goal + w_participation participation - w_torque torque
-                    - w_symmetry min(symmetry, 1)
+                    - w_symmetry min(symmetry, 1) - w_effort effort / healthy_effort
 
 ``effort`` is the wearer's sum of squared muscle activations this step and ``healthy_effort`` the same
 controller's mean on the unimpaired model (:func:`musclewalk.exo.wearer.healthy_effort`): the participation
 term pays the wearer's own contribution up to its healthy level, so the assistance that wins is the one that
 keeps the gait natural *with* the wearer working ("assist as needed"), not the one that takes over. The torque
 term charges the exoskeleton for every N m it applies; ``w_torque`` against ``w_participation`` sets the trade-off.
-The symmetry term is the step-time symmetry index (Robinson et al. 1987, as
+The effort term (weight 0 by default) is for assisting a *healthy* wearer: with ``w_participation`` 0 it pays
+the exoskeleton for every bit of effort it saves the wearer. The symmetry term is the step-time symmetry index (Robinson et al. 1987, as
 :func:`musclewalk.evaluation.metrics.step_symmetry_index`) of the latest right and left steps, measured online at
 heel strikes and held until the next one: a limp costs on every step it lasts.
 """
@@ -103,10 +104,11 @@ class StepTimer:
 
 def total_exo_reward(style: float, goal: float, participation: float, torque: float, style_weight: float,
                      goal_weight: float, participation_weight: float, torque_weight: float,
-                     symmetry: float = 0.0, symmetry_weight: float = 0.0) -> float:
+                     symmetry: float = 0.0, symmetry_weight: float = 0.0, effort_ratio: float = 0.0,
+                     effort_weight: float = 0.0) -> float:
     """The weighted sum of the module docstring."""
     out = (style_weight * style + goal_weight * goal + participation_weight * participation - torque_weight * torque
-           - symmetry_weight * min(symmetry, 1.0))
+           - symmetry_weight * min(symmetry, 1.0) - effort_weight * effort_ratio)
     if not math.isfinite(out):
         raise ValueError("exo reward is not finite")
     return out

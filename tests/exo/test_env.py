@@ -69,7 +69,8 @@ def test_torque_reaches_the_joint_with_limits_and_rate_limit():
     assert info["torque"] == pytest.approx(1.0 / 6.0)
     assert info["reward_torque"] == pytest.approx(-0.2 / 6.0)
     assert r == pytest.approx(info["reward_style"] + info["reward_goal"] + info["reward_participation"]
-                              + info["reward_torque"] + info["reward_symmetry"])
+                              + info["reward_torque"] + info["reward_symmetry"] + info["reward_wearer_effort"])
+    assert info["reward_wearer_effort"] == 0.0 and info["effort_ratio"] == pytest.approx(info["effort"] / 3.0)
     assert info["symmetry"] == 0.0  # no two steps yet
     assert info["exo_power_positive"] >= 0 >= info["exo_power_negative"]
     # extension torque extends the knee against the unassisted run

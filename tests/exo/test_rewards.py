@@ -50,3 +50,8 @@ def test_step_timer_symmetry_by_hand():
 
 def test_total_reward_symmetry_term_is_capped():
     assert total_exo_reward(0, 0, 0, 0, 1, 1, 1, 1, symmetry=3.0, symmetry_weight=0.5) == -0.5
+
+
+def test_total_reward_effort_term():
+    # a healthy wearer assisted to 80 % of its effort: -0.3 * 0.8
+    assert total_exo_reward(0, 0, 0, 0, 1, 1, 1, 1, effort_ratio=0.8, effort_weight=0.3) == pytest.approx(-0.24)
