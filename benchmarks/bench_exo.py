@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -29,31 +30,18 @@ from musclewalk.exo.wearer import make_wearer  # noqa: E402
 PHASES = (0.0, 0.2, 0.4, 0.6, 0.8)
 
 
-def _walk(steps: int, with_controller: bool) -> float:
-    env = gym.make("musclewalk/Walk2D-v2", init="reference", init_activation=0.05, max_episode_steps=10**9)
-    ctrl = make_wearer("reflex:reflex_2d_1.25_v2")
+def _timed(env: gym.Env, steps: int, act: Callable[[np.ndarray, int], np.ndarray],
+           on_reset: Callable[[int], None] = lambda k: None) -> float:
+    """Steps/s of ``env`` over ``steps`` steps in episodes of at most 1000 from the starts :data:`PHASES` (reset
+    seed ``k`` for the k-th episode), actions ``act(obs, n)`` (``n``: the step in the episode); resets untimed."""
     wall, done, k = 0.0, 0, 0
     while done < steps:
         obs, _ = env.reset(seed=k, options={"phase": PHASES[k % len(PHASES)]})
-        ctrl.reset(env)
-        # excitations of this start computed beforehand for the physics-only figure
-        plan = []
-        if not with_controller:
-            probe = gym.make("musclewalk/Walk2D-v2", init="reference", init_activation=0.05)
-            o, _ = probe.reset(seed=k, options={"phase": PHASES[k % len(PHASES)]})
-            ctrl.reset(probe)
-            for _ in range(min(1000, steps - done)):
-                u = ctrl.act(o)
-                plan.append(u)
-                o, _, te, tr, _ = probe.step(u)
-                if te or tr:
-                    break
-            ctrl.reset(env)
+        on_reset(k)
         n = 0
         t0 = time.perf_counter()
         while done < steps and n < 1000:
-            u = ctrl.act(obs) if with_controller else plan[n] if n < len(plan) else plan[-1]
-            obs, _, te, tr, _ = env.step(u)
+            obs, _, te, tr, _ = env.step(act(obs, n))
             n += 1
             done += 1
             if te or tr:
@@ -61,25 +49,44 @@ def _walk(steps: int, with_controller: bool) -> float:
         wall += time.perf_counter() - t0
         k += 1
     return steps / wall
+
+
+def _walk_env() -> gym.Env:
+    return gym.make("musclewalk/Walk2D-v2", init="reference", init_activation=0.05, max_episode_steps=10**9)
+
+
+def _walk(steps: int, with_controller: bool) -> float:
+    env = _walk_env()
+    ctrl = make_wearer("reflex:reflex_2d_1.25_v2")
+    plan: list[np.ndarray] = []
+
+    def on_reset(k: int) -> None:
+        ctrl.reset(env)
+        if with_controller:
+            return
+        # the excitations of this start computed beforehand: the physics-only figure
+        probe = _walk_env()
+        o, _ = probe.reset(seed=k, options={"phase": PHASES[k % len(PHASES)]})
+        ctrl.reset(probe)
+        plan.clear()
+        for _ in range(1000):
+            plan.append(ctrl.act(o))
+            o, _, te, tr, _ = probe.step(plan[-1])
+            if te or tr:
+                break
+        ctrl.reset(env)
+
+    def act(obs: np.ndarray, n: int) -> np.ndarray:
+        return ctrl.act(obs) if with_controller else plan[min(n, len(plan) - 1)]
+
+    return _timed(env, steps, act, on_reset)
 
 
 def _exo(steps: int) -> float:
     env = gym.make("musclewalk/ExoWalk2D-v0", max_episode_steps=10**9)
     rng = np.random.default_rng(0)
-    wall, done, k = 0.0, 0, 0
-    while done < steps:
-        env.reset(seed=k, options={"phase": PHASES[k % len(PHASES)]})
-        n = 0
-        t0 = time.perf_counter()
-        while done < steps and n < 1000:
-            _, _, te, tr, _ = env.step(rng.uniform(-0.2, 0.2, env.action_space.shape).astype(np.float32))
-            n += 1
-            done += 1
-            if te or tr:
-                break
-        wall += time.perf_counter() - t0
-        k += 1
-    return steps / wall
+    shape = env.action_space.shape
+    return _timed(env, steps, lambda obs, n: rng.uniform(-0.2, 0.2, shape).astype(np.float32))
 
 
 def main() -> None:

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import nbformat
-from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+from nbformat.v4 import new_code_cell, new_markdown_cell
 
 CELLS = [
     new_markdown_cell("""# Exoskeleton assistance for an impaired wearer
@@ -30,7 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from musclewalk.exo.evaluate import CONDITIONS, CYCLE_JOINTS, N_PHASE, evaluation_markdown
+from musclewalk.exo.evaluate import COLOURS, CONDITIONS, cycles_figure, evaluation_markdown
 
 %matplotlib inline
 
@@ -46,12 +45,11 @@ activations over the healthy wearer's (assistance as needed keeps it at or above
     new_code_cell("""keys = [("speed_m_s", "speed (m/s)"), ("step_symmetry_index", "step symmetry index"),
         ("cumulative_rmse_deg", "cumulative RMSE vs human (deg)"), ("wearer_effort_ratio", "effort / healthy"),
         ("metabolic_power_W_per_kg", "metabolic power (W/kg)"), ("duration_s", "episode (s)")]
-colours = {"healthy_unassisted": "0.3", "impaired_unassisted": "tab:red", "impaired_assisted": "tab:blue"}
 fig, axes = plt.subplots(1, len(keys), figsize=(18, 3.2), constrained_layout=True)
 for ax, (k, label) in zip(axes, keys):
     for x, cond in enumerate(CONDITIONS):
         vals = np.array([e.get(k, np.nan) for e in rep["conditions"][cond]["episode_list"]], dtype=float)
-        ax.bar(x, np.nanmean(vals) if np.isfinite(vals).any() else 0.0, color=colours[cond], alpha=0.6)
+        ax.bar(x, np.nanmean(vals) if np.isfinite(vals).any() else 0.0, color=COLOURS[cond], alpha=0.6)
         ax.plot(np.full(vals.shape, x), vals, "k.", ms=4)
     ax.set_xticks(range(len(CONDITIONS)), [c.replace("_", "\\n") for c in CONDITIONS], fontsize=7)
     ax.set_title(label, fontsize=9)
@@ -60,26 +58,7 @@ plt.show()"""),
 
 Mean cycles from heel strike of each side (deg), and the exo torque the policy applies over the cycle (N m;
 positive: hip flexion, knee extension, ankle dorsiflexion)."""),
-    new_code_cell("""x = np.linspace(0, 100, N_PHASE)
-fig, axes = plt.subplots(2, 4, figsize=(16, 6.5), constrained_layout=True)
-for row, side in enumerate("rl"):
-    for col, j in enumerate(CYCLE_JOINTS):
-        ax = axes[row, col]
-        for cond in CONDITIONS:
-            cyc = rep["conditions"][cond]["mean_cycles"].get(f"{j}_{side}")
-            if cyc is not None:
-                ax.plot(x, cyc, color=colours[cond], label=cond.replace("_", " "))
-        ax.set_title(f"{j}_{side}")
-    ax = axes[row, 3]
-    for name, cyc in rep["conditions"]["impaired_assisted"]["mean_cycles"].items():
-        if name.startswith("exo_") and name.endswith(f"_{side}"):
-            ax.plot(x, cyc, label=name[4:])
-    ax.set_title(f"exo torque ({side})")
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=7)
-axes[0, 0].legend(fontsize=7)
-for ax in axes[1]:
-    ax.set_xlabel("% gait cycle")
+    new_code_cell("""fig = cycles_figure(rep)
 plt.show()"""),
     new_code_cell("""assisted = rep["conditions"]["impaired_assisted"]["summary"]
 print("exo peak |torque| (N m):", {k: round(v, 1) for k, v in assisted.get("exo_peak_torque_N_m", {}).items()})
@@ -100,16 +79,7 @@ for cond in CONDITIONS:
 ]
 
 
-def build(path: Path) -> Path:
-    nb = new_notebook(cells=CELLS, metadata={
-        "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
-        "language_info": {"name": "python"}})
-    for i, c in enumerate(nb.cells):
-        c["id"] = f"cell-{i:02d}"
-    nbformat.validate(nb)
-    nbformat.write(nb, str(path))
-    return path
-
-
 if __name__ == "__main__":
-    print(build(Path(__file__).with_name("exo_assistance.ipynb")))
+    from build_gait_analysis import write_notebook  # this folder is on the path of a script run from it
+
+    print(write_notebook(CELLS, Path(__file__).with_name("exo_assistance.ipynb")))

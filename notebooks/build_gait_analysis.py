@@ -135,8 +135,9 @@ for m in TABLE_MUSCLES:
 ]
 
 
-def build(path: Path) -> Path:
-    nb = new_notebook(cells=CELLS, metadata={
+def write_notebook(cells: list, path: Path) -> Path:  # type: ignore[type-arg]
+    """Write ``cells`` as a stripped, validated notebook with stable cell ids to ``path``."""
+    nb = new_notebook(cells=cells, metadata={
         "kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"},
         "language_info": {"name": "python"}})
     for i, c in enumerate(nb.cells):
@@ -144,6 +145,10 @@ def build(path: Path) -> Path:
     nbformat.validate(nb)
     nbformat.write(nb, str(path))
     return path
+
+
+def build(path: Path) -> Path:
+    return write_notebook(CELLS, path)
 
 
 if __name__ == "__main__":

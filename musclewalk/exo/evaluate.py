@@ -332,25 +332,24 @@ def evaluation_markdown(report: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_cycles(report: dict[str, Any], path: Path) -> Path:
-    """Mean gait cycles of the three conditions (hip, knee, ankle; right and left) and the exo torque profiles."""
-    import matplotlib
+#: Line colours of the conditions in the figures.
+COLOURS = {"healthy_unassisted": "0.2", "impaired_unassisted": "tab:red", "impaired_assisted": "tab:blue"}
 
-    matplotlib.use("Agg")
+
+def cycles_figure(report: dict[str, Any]) -> Any:
+    """A matplotlib figure of the three conditions' mean gait cycles (hip, knee, ankle; right row, left row) and
+    the exo torque profiles (last column), from an ``exo_evaluation.json`` dict."""
     import matplotlib.pyplot as plt
-
-    from musclewalk.configs import atomic_write_bytes
 
     fig, axes = plt.subplots(2, 4, figsize=(16, 7), constrained_layout=True)
     x = np.linspace(0, 100, N_PHASE)
-    colours = {"healthy_unassisted": "k", "impaired_unassisted": "tab:red", "impaired_assisted": "tab:blue"}
     for row, side in enumerate("rl"):
         for col, j in enumerate(CYCLE_JOINTS):
             ax = axes[row, col]
             for cond in CONDITIONS:
                 cyc = report["conditions"][cond]["mean_cycles"].get(f"{j}_{side}")
                 if cyc is not None:
-                    ax.plot(x, cyc, color=colours[cond], label=cond.replace("_", " "))
+                    ax.plot(x, cyc, color=COLOURS[cond], label=cond.replace("_", " "))
             ax.set_title(f"{j}_{side}")
             ax.set_xlabel("% gait cycle (from heel strike)")
             ax.set_ylabel("deg")
@@ -365,8 +364,21 @@ def plot_cycles(report: dict[str, Any], path: Path) -> Path:
             ax.legend(fontsize=7)
     if axes[0, 0].get_legend_handles_labels()[0]:
         axes[0, 0].legend(fontsize=7)
+    return fig
+
+
+def plot_cycles(report: dict[str, Any], path: Path) -> Path:
+    """:func:`cycles_figure` written to ``path`` (PNG, atomically)."""
     import io
 
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from musclewalk.configs import atomic_write_bytes
+
+    fig = cycles_figure(report)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
     plt.close(fig)
