@@ -89,7 +89,14 @@ class ExoConfig:
         walk_kw = {**wearer_env_defaults(wearer), **WEARER_DEFAULTS,
                    **{k: v for k, v in kwargs.items() if k in walk_names}}
         walk_kw["device"] = mine.get("device", cls.device)
-        return cls(**mine, walk=WalkConfig.from_kwargs(**walk_kw))
+        walk = WalkConfig.from_kwargs(**walk_kw)
+        if split_wearer(wearer)[0] == "sb3":  # a trained policy walks only the model and physics it was trained on
+            trained = wearer_env_defaults(wearer)
+            for f in ("model", "physics"):
+                if f in trained and getattr(walk, f) != trained[f]:
+                    raise ValueError(f"wearer {wearer} was trained with {f}={trained[f]!r}; this exo task has "
+                                     f"{f}={getattr(walk, f)!r}")
+        return cls(**mine, walk=walk)
 
     def to_dict(self) -> dict[str, Any]:
         d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self) if f.name != "walk"}

@@ -6,6 +6,11 @@ model with its impairment and the device's cuffs). By spec string (``ExoWalkEnv(
 
 - ``reflex:NAME`` or ``reflex:PATH``: the spinal-reflex walker (:class:`musclewalk.control.reflex.ReflexController`)
   of a parameter file; a bare ``NAME`` is a file of ``assets/controllers/`` (``reflex_2d_1.25_v2``).
+- ``sb3:RUN``: a trained walking policy (an ``act train`` run folder on a ``Walk*`` env, raw or with its frozen
+  encoder), acting deterministically on the wearer's observation through its run's VecNormalize statistics;
+  its excitations are its actions mapped as in training (:class:`musclewalk.training.run.ExcitationAction`).
+  The wearer's env options start from the run's ``env_kwargs`` (the phase observation it was trained with), and
+  the run's model and physics must be the exo task's.
 
 The wearer's *healthy effort* (:func:`healthy_effort`) is what the assistance is measured against: the mean sum
 of squared activations per control step of the same controller on the unimpaired model without the device,
@@ -29,7 +34,7 @@ from musclewalk.model.assets import ASSETS_DIR
 CONTROLLERS_DIR = ASSETS_DIR / "controllers"
 #: Seconds of healthy walking the reference effort is averaged over.
 HEALTHY_EFFORT_SECONDS = 5.0
-WEARER_KINDS = ("reflex",)
+WEARER_KINDS = ("reflex", "sb3")
 
 
 def controller_file(name_or_path: str) -> Path:
@@ -53,25 +58,65 @@ def split_wearer(spec: str) -> tuple[str, str]:
     kind, sep, rest = spec.partition(":")
     if not sep or kind not in WEARER_KINDS or not rest:
         raise ValueError(f"wearer {spec!r}: expected {' or '.join(k + ':NAME_OR_PATH' for k in WEARER_KINDS)}, "
-                         "e.g. reflex:reflex_2d_1.25_v2")
+                         "e.g. reflex:reflex_2d_1.25_v2 or sb3:runs/walk2d")
     return kind, rest
+
+
+class PolicyWearer:
+    """A trained walking policy (``sb3:RUN``) as the wearer's controller: ``act(obs)`` maps the wearer's
+    observation (shape ``(296,)`` or ``(298,)`` with the phase, as the run was trained) to excitations in [0, 1]
+    (shape ``(22,)``, float32), deterministically."""
+
+    name = "sb3"
+
+    def __init__(self, run_dir: str) -> None:
+        from musclewalk.training.run import load_run
+
+        if not Path(run_dir).is_dir():
+            raise FileNotFoundError(f"wearer sb3:{run_dir}: no such run folder")
+        self.run = load_run(run_dir)
+        self.transform = str(self.run.config.get("action_transform", "clip"))
+
+    def reset(self, env: Any, rng: Any = None) -> None:
+        size = env.unwrapped.observation_layout.size
+        want = self.run.model.observation_space.shape[0]
+        if size != want:
+            raise ValueError(f"wearer sb3:{self.run.run_dir} was trained on {want}-dim observations; the wearer's "
+                             f"env gives {size} (phase_observation must match the run's env_kwargs)")
+
+    def act(self, obs: Any) -> Any:
+        a = np.asarray(self.run.predict(np.asarray(obs)[None, :], deterministic=True)[0], dtype=np.float64)
+        u = 0.5 * (np.tanh(a) + 1.0) if self.transform == "tanh" else 0.5 * (np.clip(a, -1.0, 1.0) + 1.0)
+        return u.astype(np.float32)
 
 
 def make_wearer(spec: str) -> Any:
     """The wearer's controller of a spec string (module docstring), not yet bound to an env."""
+    kind, rest = split_wearer(spec)
+    if kind == "sb3":
+        return PolicyWearer(rest)
     from musclewalk.control.params import ReflexParams
     from musclewalk.control.reflex import ReflexController
 
-    _, rest = split_wearer(spec)
     params = ReflexParams.load(controller_file(rest))
     return ReflexController(params)
 
 
 def wearer_env_defaults(spec: str) -> dict[str, Any]:
-    """The WalkConfig fields the wearer's controller was tuned with (its file's ``env_kwargs``)."""
+    """The WalkConfig fields the wearer's controller was tuned or trained with (a parameter file's
+    ``env_kwargs``; a run's ``env_kwargs``, with its env id's model and physics)."""
+    kind, rest = split_wearer(spec)
+    if kind == "sb3":
+        import musclewalk.envs as envs
+        from musclewalk.training.run import read_config
+
+        cfg = read_config(rest)
+        env_id = str(cfg["env_id"])
+        if env_id not in envs.ENV_IDS:
+            raise ValueError(f"wearer sb3:{rest}: trained on {env_id}, not a walking env ({', '.join(envs.ENV_IDS)})")
+        return {**envs.ENV_IDS[env_id], **dict(cfg.get("env_kwargs") or {})}
     from musclewalk.control.params import ReflexParams
 
-    _, rest = split_wearer(spec)
     return dict(ReflexParams.load(controller_file(rest)).env_kwargs)
 
 

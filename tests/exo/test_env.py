@@ -122,3 +122,27 @@ def test_every_exo_id_steps_within_its_spaces(env_id):
         assert env.observation_space.contains(obs) and np.isfinite(r)
     assert env.unwrapped.walk.physics.model.body("exo_cuff_femur_r").mass[0] == pytest.approx(1.0)
     env.close()
+
+
+def test_a_trained_walking_policy_as_the_wearer(tmp_path):
+    from musclewalk.exo.wearer import PolicyWearer
+    from musclewalk.training.config import TrainConfig
+    from musclewalk.training.train import train
+
+    run = train(TrainConfig.from_dict({"env_id": "musclewalk/Walk2D-v2", "n_envs": 1, "n_steps": 32,
+                                       "batch_size": 32, "n_epochs": 1, "total_timesteps": 32,
+                                       "progress_bar": False}), tmp_path / "walker").run_dir
+    env = gym.make(ID, wearer=f"sb3:{run}", **FAST)
+    u = env.unwrapped
+    assert isinstance(u.wearer, PolicyWearer)
+    assert u.config.walk.phase_observation is True  # from the run's env_kwargs
+    env.reset(seed=0)
+    # the wearer's excitations are the run's deterministic actions mapped to [0, 1]
+    a = u.wearer.run.predict(u._wearer_obs[None, :], deterministic=True)[0]
+    expected = 0.5 * (np.clip(a, -1, 1) + 1)
+    np.testing.assert_allclose(u.wearer.act(u._wearer_obs), expected, rtol=1e-6)
+    env.step(np.zeros(6, np.float32))
+    with pytest.raises(ValueError, match="physics='thelen'"):
+        gym.make(ID, wearer=f"sb3:{run}", physics="musclewalk", **FAST)
+    with pytest.raises(FileNotFoundError, match="no-such-run"):
+        ExoConfig.from_kwargs(wearer=f"sb3:{tmp_path / 'no-such-run'}")
