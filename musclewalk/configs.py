@@ -3,6 +3,9 @@
 One dataclass per job is the single source of its defaults and of its CLI help (cleanrl style):
 :func:`add_dataclass_arguments` exposes every field as ``--field-name``; :func:`dataclass_from_namespace`
 builds the instance back; :func:`save_config` writes the resolved config next to an artifact.
+
+Reading files back is checked at the boundary: :func:`read_json_object` and :func:`read_npz_arrays` turn a
+missing, truncated or malformed file into a FileNotFoundError / ValueError naming the file and what was expected.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import os
 import tempfile
 import types
 import typing
+import zipfile
+import zlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, BinaryIO, TypeVar
@@ -146,18 +151,66 @@ def dataclass_from_namespace(cls: type[T], ns: argparse.Namespace, base: T | Non
     return cls(**values)
 
 
-def read_json_object(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """A JSON config file's top-level object; a missing file, bad JSON or a non-object is an error naming it."""
+def read_json_object(path: str | os.PathLike[str], what: str = "config file") -> dict[str, Any]:
+    """A JSON file's top-level object (``what`` names the kind of file in the messages).
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist (or is a directory).
+        ValueError: it cannot be read, is not UTF-8 text, not valid JSON (a truncated file included) or its top
+            level is not an object; the message names the file and what was expected.
+    """
     path = Path(path)
+    if path.is_dir():
+        raise FileNotFoundError(f"{what} {path} is a directory, expected a JSON file")
     if not path.is_file():
-        raise FileNotFoundError(f"config file {path} does not exist")
+        raise FileNotFoundError(f"{what} {path} does not exist")
     try:
-        raw = json.loads(path.read_text())
+        raw = json.loads(path.read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the {what}: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a JSON text file (expected UTF-8 JSON): {exc}") from exc
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not valid JSON: {exc}") from exc
+    except RecursionError as exc:
+        raise ValueError(f"{path}: not valid JSON: nested too deeply") from exc
     if not isinstance(raw, dict):
-        raise ValueError(f"{path}: a config must be a JSON object")
+        raise ValueError(f"{path}: the {what} must hold a JSON object ({{...}}), got a JSON {type(raw).__name__}")
     return raw
+
+
+#: What reading a damaged .npz (or an arbitrary file taken for one) raises inside numpy and zipfile.
+_NPZ_ERRORS: tuple[type[BaseException], ...] = (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile,
+                                                 zlib.error)
+
+
+def read_npz_arrays(path: str | os.PathLike[str], names: tuple[str, ...], expected: str) -> dict[str, Any]:
+    """The arrays ``names`` of the ``.npz`` file at ``path``, read in full, without unpickling anything.
+
+    Raises:
+        FileNotFoundError: ``path`` is missing.
+        ValueError: it is truncated or not an .npz, a member is corrupt, or one of ``names`` is missing; the
+            message names the file and ``expected`` (a description of the file's content).
+    """
+    import numpy as np
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} is missing (expected {expected})")
+    try:
+        obj = np.load(path, allow_pickle=False)
+    except _NPZ_ERRORS as exc:
+        raise ValueError(f"{path}: not a readable .npz file (expected {expected}): {exc}") from exc
+    if not isinstance(obj, np.lib.npyio.NpzFile):
+        raise ValueError(f"{path}: holds a single array, not an .npz archive (expected {expected})")
+    with obj as f:
+        missing = [k for k in names if k not in f.files]
+        if missing:
+            raise ValueError(f"{path}: array(s) {missing} missing (it has {sorted(f.files)}; expected {expected})")
+        try:
+            return {k: np.asarray(f[k]) for k in names}
+        except _NPZ_ERRORS as exc:
+            raise ValueError(f"{path}: array data is corrupt or truncated (expected {expected}): {exc}") from exc
 
 
 def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
@@ -172,7 +225,12 @@ def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
     for k, v in list(raw.items()):
         if isinstance(v, list) and typing.get_origin(_unwrap_optional(hints.get(k))[0]) is tuple:
             raw[k] = tuple(v)
-    return cls(**raw)
+    try:
+        return cls(**raw)
+    except TypeError as exc:  # a value of the wrong type, met by a check in __post_init__
+        raise ValueError(f"{path}: a field has a value of the wrong type for {cls.__name__}: {exc}") from exc
+    except ValueError as exc:  # a value out of range: say which file it came from
+        raise ValueError(f"{path}: {exc}") from exc
 
 
 def save_config(config: Any, path: str | os.PathLike[str]) -> Path:

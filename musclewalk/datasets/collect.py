@@ -25,9 +25,9 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import io
-import json
 import os
 import re
+import zipfile
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes, atomic_write_json, read_json_object
+from musclewalk.configs import atomic_write_bytes, atomic_write_json, read_json_object, read_npz_arrays
 
 DATASET_FILE = "dataset.json"
 SHARD_DIR = "shards"
@@ -191,7 +191,7 @@ def _valid_shard(directory: Path, index: int, episodes: range, size: int) -> boo
         with np.load(p) as f:
             return (list(f["episode_index"]) == list(episodes) and f["observations"].ndim == 2
                     and f["observations"].shape[1] == size)
-    except (OSError, ValueError, KeyError, EOFError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # damaged: collected again
         return False
 
 
@@ -236,7 +236,7 @@ def collect(cfg: CollectConfig, out: str | os.PathLike[str],
         raise FileExistsError(f"{out} exists and is not a directory")
     if out.is_dir() and any(out.iterdir()) and not meta_path.is_file():
         raise FileExistsError(f"{out} is not empty and holds no {DATASET_FILE}; refusing to write a dataset there")
-    old_meta = json.loads(meta_path.read_text()) if meta_path.is_file() else None
+    old_meta = read_meta(out) if meta_path.is_file() else None
     policy = make_policy(cfg)
     env = policy.make_env(cfg.max_episode_steps)
     try:
@@ -337,10 +337,50 @@ def read_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
     if meta.get("kind") != DATASET_KIND or meta.get("format") != DATASET_FORMAT:
         raise ValueError(f"{path}: not a format-{DATASET_FORMAT} {DATASET_KIND} file "
                          f"(kind {meta.get('kind')!r}, format {meta.get('format')!r})")
-    for k in ("layout", "env", "shards", "config"):
+    for k, tp in (("layout", list), ("env", dict), ("shards", list), ("config", dict)):
         if k not in meta:
             raise ValueError(f"{path}: field {k!r} is missing")
+        if not isinstance(meta[k], tp):
+            raise ValueError(f"{path}: field {k!r} is a JSON {type(meta[k]).__name__}, expected a JSON "
+                             f"{'list' if tp is list else 'object'}")
+    for i, sh in enumerate(meta["shards"]):
+        if not isinstance(sh, dict) or not isinstance(sh.get("file"), str):
+            raise ValueError(f"{path}: field 'shards[{i}]' is {sh!r}, expected an object with a 'file' path")
     return meta
+
+
+#: What a shard file holds, for error messages.
+_SHARD_EXPECTED = "a see-collect shard .npz: observations (n, I) float32, episode (n,) and step (n,) int"
+
+
+def _read_shard(p: Path, summary: dict[str, Any], size: int, mpath: Path
+                ) -> tuple[NDArray[np.float32], NDArray[np.int64], NDArray[np.int64]]:
+    """``(observations, episode, step)`` of the shard at ``p``, checked against the layout size and against its
+    entry ``summary`` in dataset.json (``rows``, ``episodes`` where recorded); errors name the file."""
+    if not p.is_file():
+        raise FileNotFoundError(f"{mpath} lists shard {p}, which is missing")
+    f = read_npz_arrays(p, ("observations", "episode", "step"), _SHARD_EXPECTED)
+    x, ep, st = f["observations"], f["episode"], f["step"]
+    if x.ndim != 2 or x.shape[1] != size:
+        raise ValueError(f"{p}: array 'observations' has shape {x.shape}, but field 'layout' of {mpath} "
+                         f"describes {size} columns")
+    if x.dtype != np.float32:
+        raise ValueError(f"{p}: array 'observations' is {x.dtype}, expected float32")
+    if ep.shape != (len(x),) or st.shape != (len(x),):
+        raise ValueError(f"{p}: arrays 'episode' and 'step' must have shape ({len(x)},)")
+    if ep.dtype.kind not in "iu" or st.dtype.kind not in "iu":
+        raise ValueError(f"{p}: arrays 'episode' and 'step' must be integers, got {ep.dtype} and {st.dtype}")
+    rows = summary.get("rows")
+    if isinstance(rows, int) and rows != len(x):
+        raise ValueError(f"{p}: holds {len(x)} rows, but {mpath} records {rows} for it (a shard of another "
+                         f"dataset, or a damaged file?)")
+    eps = summary.get("episodes")
+    if isinstance(eps, list) and len(eps) == 2 and all(isinstance(e, int) for e in eps) and len(x):
+        first, stop = eps
+        if int(ep.min()) < first or int(ep.max()) >= stop:
+            raise ValueError(f"{p}: holds episodes {int(ep.min())}..{int(ep.max())}, but {mpath} records episodes "
+                             f"[{first}, {stop}) for it (a shard of another dataset, or a damaged file?)")
+    return x, ep.astype(np.int64), st.astype(np.int64)
 
 
 def load_dataset(directory: str | os.PathLike[str], *, allow_incomplete: bool = False) -> Dataset:
@@ -348,8 +388,9 @@ def load_dataset(directory: str | os.PathLike[str], *, allow_incomplete: bool = 
 
     Raises:
         FileNotFoundError: the directory, dataset.json or a listed shard is missing.
-        ValueError: the collection is unfinished (unless ``allow_incomplete``), or a shard does not match the
-            recorded layout (the message names the file and field).
+        ValueError: the collection is unfinished (unless ``allow_incomplete``), dataset.json is malformed, or a
+            shard is truncated, not an .npz, or does not match the recorded layout, row count or episodes (the
+            message names the file and field).
     """
     from musclewalk.envs.layout import ObservationLayout
 
@@ -367,24 +408,10 @@ def load_dataset(directory: str | os.PathLike[str], *, allow_incomplete: bool = 
         raise ValueError(f"{mpath}: field 'observation.size' is {size} but field 'layout' covers {layout.size} dims")
     obs, ep, st = [], [], []
     for sh in meta["shards"]:
-        p = d / sh["file"]
-        if not p.is_file():
-            raise FileNotFoundError(f"{mpath} lists shard {p}, which is missing")
-        with np.load(p) as f:
-            for k in ("observations", "episode", "step"):
-                if k not in f:
-                    raise ValueError(f"{p}: array {k!r} is missing")
-            x = f["observations"]
-            if x.ndim != 2 or x.shape[1] != layout.size:
-                raise ValueError(f"{p}: array 'observations' has shape {x.shape}, but field 'layout' of {mpath} "
-                                 f"describes {layout.size} columns")
-            if x.dtype != np.float32:
-                raise ValueError(f"{p}: array 'observations' is {x.dtype}, expected float32")
-            if f["episode"].shape != (len(x),) or f["step"].shape != (len(x),):
-                raise ValueError(f"{p}: arrays 'episode' and 'step' must have shape ({len(x)},)")
-            obs.append(x)
-            ep.append(f["episode"].astype(np.int64))
-            st.append(f["step"].astype(np.int64))
+        x, e, k = _read_shard(d / sh["file"], sh, layout.size, mpath)
+        obs.append(x)
+        ep.append(e)
+        st.append(k)
     if not obs:
         raise ValueError(f"{mpath}: field 'shards' is empty")
     return Dataset(d, np.concatenate(obs), np.concatenate(ep), np.concatenate(st), layout, meta)

@@ -30,8 +30,11 @@ def encoder_config_fields(kind: str) -> set[str]:
 def read_fit_config(path: str | os.PathLike[str], kind: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """Split a flat JSON config file into (encoder config fields of ``kind``, :class:`PreprocessConfig` fields).
 
-    Unknown keys are a ValueError naming them and the file.
+    A missing file, bad JSON, a non-object, unknown keys or a value of the wrong type are errors naming the
+    file (the values' ranges are checked once the command-line options are merged in).
     """
+    from musclewalk.encoders import encoder_class
+
     p = Path(path)
     raw = read_json_object(p)
     enc_names = encoder_config_fields(kind)
@@ -40,7 +43,15 @@ def read_fit_config(path: str | os.PathLike[str], kind: str) -> tuple[dict[str, 
     if unknown:
         raise ValueError(f"{p}: unknown field(s) {unknown} for --kind {kind} (encoder fields {sorted(enc_names)}, "
                          f"pre-processing fields {sorted(pre_names)})")
-    return {k: v for k, v in raw.items() if k in enc_names}, {k: v for k, v in raw.items() if k in pre_names}
+    enc, pre = {k: v for k, v in raw.items() if k in enc_names}, {k: v for k, v in raw.items() if k in pre_names}
+    for cls, values in ((encoder_class(kind).config_class, enc), (PreprocessConfig, pre)):
+        try:
+            cls(**values)
+        except TypeError as exc:  # e.g. a string where a number belongs, met by a range check
+            raise ValueError(f"{p}: a field has a value of the wrong type for {cls.__name__}: {exc}") from exc
+        except ValueError:
+            pass  # out of range on its own; judged with the command-line options merged in
+    return enc, pre
 
 
 def prepare(dataset: Dataset, pre: PreprocessConfig) -> Preprocessed:

@@ -32,6 +32,7 @@ class TorchEncoder(Encoder):
 
     config: AEConfig | VAEConfig
     weights_file = "weights.pt"
+    weights_format = "a torch state_dict of the encoder and decoder written by torch.save"
 
     def __init__(self, config: Any = None, **kwargs: Any) -> None:
         super().__init__(config, **kwargs)
@@ -142,7 +143,12 @@ class TorchEncoder(Encoder):
         with torch.random.fork_rng(devices=[]):
             model = self._build(self.input_dim)
         state = torch.load(directory / self.weights_file, map_location="cpu", weights_only=True)
-        model.load_state_dict(state)
+        if not isinstance(state, dict):
+            raise ValueError(f"it holds a {type(state).__name__}, not a state_dict")
+        model.load_state_dict(state)  # strict: a missing, extra or differently shaped tensor is an error
+        bad = [k for k, v in model.state_dict().items() if v.is_floating_point() and not torch.isfinite(v).all()]
+        if bad:
+            raise ValueError(f"tensor(s) {bad} hold non-finite values")
         self.model = model.eval()
 
 

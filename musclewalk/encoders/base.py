@@ -21,6 +21,10 @@ place, so an interrupted save or training run never leaves a half-written artifa
 ``Encoder.load(dir, expected_layout=..., expected_input_dim=...)`` raises :class:`EncoderMismatchError` when
 the artifact was fitted on another observation layout or size. Layout blocks are compared on name, start, stop
 and units, and on per-element ``labels`` when both layouts carry them (the env's ``ObservationLayout`` does).
+Every file is checked where it is read: a missing one is a FileNotFoundError, a truncated, garbled or
+inconsistent one (bad JSON, a field of the wrong type, arrays of the wrong shape, weights that do not fit the
+recorded config) a ValueError; both name the file and what was expected (:func:`read_artifact_meta`,
+:meth:`Standardiser.load`).
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from musclewalk.configs import default_mode
+from musclewalk.configs import default_mode, read_json_object, read_npz_arrays
 from musclewalk.encoders.config import EncoderConfig, config_from_dict, config_to_dict
 from musclewalk.encoders.metrics import ReconstructionStats, per_sample_mse
 from musclewalk.encoders.nets import Standardise, freeze
@@ -209,11 +213,41 @@ class Standardiser:
         np.savez(path, mean=self.mean, std=self.std, floor=np.float64(self.floor), constant=self.constant)
 
     @classmethod
-    def load(cls, path: Path) -> Standardiser:
-        with np.load(path) as f:
-            return cls(
-                f["mean"].astype(np.float32), f["std"].astype(np.float32), float(f["floor"]), f["constant"].astype(bool)
-            )
+    def load(cls, path: Path, size: int | None = None) -> Standardiser:
+        """Read a file written by :meth:`save`; with ``size``, the arrays must have that length.
+
+        Raises:
+            FileNotFoundError: ``path`` is missing.
+            ValueError: it is not such a file (truncated, not an .npz, arrays missing, of the wrong shape or
+                dtype, non-finite, or a std <= 0); the message names the file and what was expected.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"encoder normalisation file {path} is missing")
+        expected = f"an encoder normalisation .npz: {_NORMALISATION_EXPECTED}"
+        arrays = read_npz_arrays(path, _NORMALISATION_ARRAYS, expected)
+        mean, std, floor, constant = (arrays[k] for k in _NORMALISATION_ARRAYS)
+        n = size if size is not None else (mean.shape[0] if mean.ndim == 1 else -1)
+        for name, a in (("mean", mean), ("std", std), ("constant", constant)):
+            if a.shape != (n,):
+                want = f"({n},), the input_dim of artifact.json" if size is not None else "(I,)"
+                raise ValueError(f"{path}: array {name!r} has shape {a.shape}, expected {want} ({expected})")
+        if floor.shape != ():
+            raise ValueError(f"{path}: array 'floor' has shape {floor.shape}, expected a scalar ({expected})")
+        for name, a in (("mean", mean), ("std", std), ("floor", floor)):
+            if a.dtype.kind not in "fiu":
+                raise ValueError(f"{path}: array {name!r} has dtype {a.dtype}, expected numbers ({expected})")
+            if not np.isfinite(a).all():
+                raise ValueError(f"{path}: array {name!r} holds {int((~np.isfinite(a)).sum())} non-finite values")
+        if constant.dtype.kind not in "biu":
+            raise ValueError(f"{path}: array 'constant' has dtype {constant.dtype}, expected bool ({expected})")
+        if not (std > 0).all() or not float(floor) > 0:
+            raise ValueError(f"{path}: arrays 'std' and 'floor' must be > 0")
+        return cls(mean.astype(np.float32), std.astype(np.float32), float(floor), constant.astype(bool))
+
+
+_NORMALISATION_ARRAYS = ("mean", "std", "floor", "constant")
+_NORMALISATION_EXPECTED = "mean (I,) and std (I,) float, floor scalar, constant (I,) bool"
 
 
 # ------------------------------------------------------------------------------------------------ helpers
@@ -276,6 +310,47 @@ def _package_version() -> str | None:
     return getattr(musclewalk, "__version__", None)
 
 
+# ----------------------------------------------------------------------------------------------- artifact
+
+
+def read_artifact_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
+    """``artifact.json`` of the encoder artifact at ``directory``, checked field by field.
+
+    It must be a JSON object of format :data:`ARTIFACT_FORMAT` with a known ``kind``, a positive integer
+    ``input_dim``, a ``config`` object, and, where present, an integer ``latent_dim``, a list ``layout`` and
+    objects ``metrics``, ``history`` and ``files``.
+
+    Raises:
+        FileNotFoundError: ``directory`` or its artifact.json is missing.
+        ValueError: artifact.json is truncated, not JSON, or a field is missing or of the wrong type; the message
+            names the file and the field.
+    """
+    from musclewalk.encoders.registry import ENCODER_KINDS
+
+    directory = Path(directory)
+    path = directory / ARTIFACT_FILE
+    if not path.is_file():
+        where = "no such directory" if not directory.is_dir() else f"{path} is missing"
+        raise FileNotFoundError(f"no encoder artifact at {directory}: {where}")
+    meta = read_json_object(path, "encoder artifact file")
+    if meta.get("format") != ARTIFACT_FORMAT:
+        raise ValueError(f"{path}: unsupported artifact format {meta.get('format')!r}, expected {ARTIFACT_FORMAT}")
+    if meta.get("kind") not in ENCODER_KINDS:
+        raise ValueError(f"{path}: field 'kind' is {meta.get('kind')!r}, expected one of {sorted(ENCODER_KINDS)}")
+    for key in ("input_dim", "latent_dim"):
+        v = meta.get(key)
+        if (key == "input_dim" or v is not None) and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
+            raise ValueError(f"{path}: field {key!r} is {v!r}, expected a positive integer")
+    types_ = {"config": (dict, False), "layout": (list, True), "metrics": (dict, True), "history": (dict, True),
+              "files": (dict, True), "env_id": (str, True)}
+    for key, (tp, optional) in types_.items():
+        v = meta.get(key)
+        if not (isinstance(v, tp) or (optional and v is None)):
+            raise ValueError(f"{path}: field {key!r} is {type(v).__name__ if v is not None else 'missing'}, "
+                             f"expected a JSON {'object' if tp is dict else 'list' if tp is list else 'string'}")
+    return meta
+
+
 # ------------------------------------------------------------------------------------------------ encoder
 
 
@@ -292,6 +367,8 @@ class Encoder(abc.ABC):
     kind: ClassVar[str]
     config_class: ClassVar[type]
     weights_file: ClassVar[str]
+    #: What ``weights_file`` holds, for error messages.
+    weights_format: ClassVar[str] = "the weights written by save()"
 
     def __init__(
         self,
@@ -509,31 +586,55 @@ class Encoder(abc.ABC):
         Called on ``Encoder`` it returns whichever kind the artifact holds; on a subclass, the artifact must be
         of that kind. Raises :class:`EncoderMismatchError` if ``expected_layout`` (list of blocks) or
         ``expected_input_dim`` do not match what the encoder was fitted on, before any weights are read.
+        A missing file is a FileNotFoundError, a damaged or inconsistent one (artifact.json, normalisation.npz or
+        the weights; see :func:`read_artifact_meta`, :meth:`Standardiser.load`) a ValueError naming it.
         Note: PCA weights are a joblib pickle; load only artifacts you trust.
         """
         from musclewalk.encoders.registry import encoder_class
 
         directory = Path(directory)
+        meta = read_artifact_meta(directory)
         meta_path = directory / ARTIFACT_FILE
-        if not meta_path.is_file():
-            raise FileNotFoundError(f"no encoder artifact at {directory} (missing {ARTIFACT_FILE})")
-        meta = json.loads(meta_path.read_text())
-        if meta.get("format") != ARTIFACT_FORMAT:
-            raise ValueError(f"{meta_path}: unsupported artifact format {meta.get('format')!r}")
         target = encoder_class(meta["kind"])
         if cls is not Encoder and not issubclass(target, cls):
             raise TypeError(f"{directory} holds a {meta['kind']!r} encoder, not {cls.kind!r}")
-        layout = None if meta.get("layout") is None else canonical_layout(meta["layout"])
+        try:
+            layout = None if meta.get("layout") is None else canonical_layout(meta["layout"])
+        except ValueError as exc:
+            raise ValueError(f"{meta_path}: field 'layout' is not an observation layout: {exc}") from exc
         input_dim = int(meta["input_dim"])
         check_compatible(f"at {directory}", layout, input_dim, expected_layout, expected_input_dim)
-        enc = target(config_from_dict(target.config_class, meta["config"]), layout=layout, env_id=meta.get("env_id"))
-        st = Standardiser.load(directory / NORMALISATION_FILE)
-        if st.size != input_dim:
-            raise ValueError(f"{directory}: normalisation has {st.size} dims, artifact.json says {input_dim}")
+        try:
+            config = config_from_dict(target.config_class, meta["config"])
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{meta_path}: field 'config' is not a valid {target.config_class.__name__}: "
+                             f"{exc}") from exc
+        if meta.get("latent_dim") is not None and int(meta["latent_dim"]) != int(config.latent_dim):
+            raise ValueError(f"{meta_path}: field 'latent_dim' is {meta['latent_dim']}, but field 'config' has "
+                             f"latent_dim {config.latent_dim}")
+        if layout is not None and layout_size(layout) != input_dim:
+            raise ValueError(f"{meta_path}: field 'layout' covers {layout_size(layout)} dims, field 'input_dim' is "
+                             f"{input_dim}")
+        files = meta.get("files") or {}
+        for key, name in (("weights", target.weights_file), ("normalisation", NORMALISATION_FILE)):
+            if files.get(key, name) != name:
+                raise ValueError(f"{meta_path}: field 'files.{key}' is {files[key]!r}, a {meta['kind']!r} artifact "
+                                 f"stores it in {name!r}")
+        enc = target(config, layout=layout, env_id=meta.get("env_id"))
+        st = Standardiser.load(directory / NORMALISATION_FILE, size=input_dim)
         enc.standardiser, enc._input_dim = st, input_dim
-        enc.history = meta.get("history", {})
-        enc.metrics = meta.get("metrics", {})
-        enc._load_weights(directory)
+        enc.history = meta.get("history") or {}
+        enc.metrics = meta.get("metrics") or {}
+        weights = directory / target.weights_file
+        if not weights.is_file():
+            raise FileNotFoundError(f"encoder weights file {weights} is missing ({meta['kind']!r} artifact at "
+                                    f"{directory})")
+        try:
+            enc._load_weights(directory)
+        except Exception as exc:  # torch.load / joblib.load of a damaged file raise whatever their unpickler meets
+            raise ValueError(f"{weights}: not a valid weights file of this {meta['kind']!r} artifact (expected "
+                             f"{target.weights_format} for a {input_dim} -> {enc.latent_dim} encoder): "
+                             f"{type(exc).__name__}: {exc}") from exc
         return enc
 
     def __repr__(self) -> str:

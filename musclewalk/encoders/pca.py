@@ -27,6 +27,7 @@ class PCAEncoder(Encoder):
     config_class = PCAConfig
     config: PCAConfig
     weights_file = "pca.joblib"
+    weights_format = "a fitted scikit-learn PCA written by joblib.dump"
 
     def __init__(self, config: PCAConfig | None = None, **kwargs: object) -> None:
         super().__init__(config, **kwargs)  # type: ignore[arg-type]
@@ -65,4 +66,17 @@ class PCAEncoder(Encoder):
         joblib.dump(self._require_pca(), directory / self.weights_file)
 
     def _load_weights(self, directory: Path) -> None:
-        self.pca = joblib.load(directory / self.weights_file)
+        pca = joblib.load(directory / self.weights_file)
+        if not isinstance(pca, PCA):
+            raise ValueError(f"it holds a {type(pca).__name__}, not a scikit-learn PCA")
+        z, i = self.latent_dim, self.input_dim
+        shapes = {"components_": (z, i), "mean_": (i,), "explained_variance_": (z,)}
+        for name, shape in shapes.items():
+            a = getattr(pca, name, None)
+            if not isinstance(a, np.ndarray) or a.shape != shape:
+                got = "missing" if not isinstance(a, np.ndarray) else f"shape {a.shape}"
+                raise ValueError(f"PCA.{name} is {got}, expected shape {shape} (artifact.json: input_dim {i}, "
+                                 f"latent_dim {z})")
+            if not np.isfinite(a).all():
+                raise ValueError(f"PCA.{name} holds non-finite values")
+        self.pca = pca

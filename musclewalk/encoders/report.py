@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -66,20 +65,22 @@ class ReconstructionRow:
 
 
 def read_artifact_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
-    """``artifact.json`` of an encoder artifact; errors name the file."""
-    from musclewalk.encoders.base import ARTIFACT_FILE
+    """``artifact.json`` of an encoder artifact, checked (:func:`musclewalk.encoders.base.read_artifact_meta`);
+    errors name the file."""
+    from musclewalk.encoders.base import read_artifact_meta as read
 
-    p = Path(directory) / ARTIFACT_FILE
-    if not p.is_file():
-        raise FileNotFoundError(f"no encoder artifact at {directory} ({p} is missing)")
-    try:
-        return json.loads(p.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{p}: not valid JSON: {exc}") from exc
+    return read(directory)
 
 
 def reconstruction_row(directory: str | os.PathLike[str]) -> ReconstructionRow:
-    """The table row of one artifact (needs ``metrics["test"]``, as ``see fit`` writes)."""
+    """The table row of one artifact (needs ``metrics["test"]``, as ``see fit`` writes).
+
+    The whole artifact is loaded first (:func:`~musclewalk.encoders.load_encoder`), so a truncated or mismatched
+    normalisation or weights file is an error naming it, not a row reporting an encoder that cannot be used.
+    """
+    from musclewalk.encoders.registry import load_encoder
+
+    load_encoder(directory)
     meta = read_artifact_meta(directory)
     test = (meta.get("metrics") or {}).get("test")
     where = Path(directory) / "artifact.json"

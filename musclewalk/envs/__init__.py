@@ -55,6 +55,6 @@ for _id, _kwargs in EXO_ENV_IDS.items():
                      max_episode_steps=MAX_EPISODE_STEPS)
 
 __all__ = [
-    "BLOCK_NAMES", "BODIES", "DEFAULT_ENV_ID", "ENV_IDS", "EXO_ENV_IDS", "IMITATION_COORDINATES", "MAX_EPISODE_STEPS", "Block",
-    "ObservationLayout", "WalkConfig", "WalkEnv", "walk_layout",
+    "BLOCK_NAMES", "BODIES", "DEFAULT_ENV_ID", "ENV_IDS", "EXO_ENV_IDS", "IMITATION_COORDINATES", "MAX_EPISODE_STEPS",
+    "Block", "ObservationLayout", "WalkConfig", "WalkEnv", "walk_layout",
 ]

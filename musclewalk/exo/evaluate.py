@@ -318,8 +318,8 @@ def evaluation_markdown(report: dict[str, Any]) -> str:
     lines = [f"# Exoskeleton evaluation: {report['run_dir']}", "",
              f"Device `{report['device']}`, wearer `{report['wearer']}`, impairment `{report['impairment']}` "
              f"({report['impairment_description']}); {report['episodes']} deterministic episodes of "
-             f"{report['seconds']:.0f} s (reset seeds {report['seed']}..{report['seed'] + report['episodes'] - 1}, start "
-             f"phases {_phases(report['start_phases'])}); "
+             f"{report['seconds']:.0f} s (reset seeds {report['seed']}.."
+             f"{report['seed'] + report['episodes'] - 1}, start phases {_phases(report['start_phases'])}); "
              f"healthy effort {report['healthy_effort']:.3f}. Means over episodes (RMSE and stance over the time "
              "walked).", "", "| | " + " | ".join(c2.replace("_", " ") for c2 in CONDITIONS) + " |",
              "|---|" + "---|" * len(CONDITIONS)]

@@ -16,9 +16,9 @@ term pays the wearer's own contribution up to its healthy level, so the assistan
 keeps the gait natural *with* the wearer working ("assist as needed"), not the one that takes over. The torque
 term charges the exoskeleton for every N m it applies; ``w_torque`` against ``w_participation`` sets the trade-off.
 The effort term (weight 0 by default) is for assisting a *healthy* wearer: with ``w_participation`` 0 it pays
-the exoskeleton for every bit of effort it saves the wearer. The symmetry term is the step-time symmetry index (Robinson et al. 1987, as
-:func:`musclewalk.evaluation.metrics.step_symmetry_index`) of the latest right and left steps, measured online at
-heel strikes and held until the next one: a limp costs on every step it lasts.
+the exoskeleton for every bit of effort it saves the wearer. The symmetry term is the step-time symmetry index
+(Robinson et al. 1987, as :func:`musclewalk.evaluation.metrics.step_symmetry_index`) of the latest right and left
+steps, measured online at heel strikes and held until the next one: a limp costs on every step it lasts.
 """
 
 from __future__ import annotations

@@ -18,7 +18,6 @@ import shutil
 import subprocess
 import sys
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -131,10 +130,11 @@ def copy_encoder(source: str | os.PathLike[str], run_dir: Path) -> Path:
 def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
     """Fail early if the artifact does not fit the env's observations (size, and layout where it records one)."""
     from musclewalk.encoders import load_encoder
+    from musclewalk.encoders.base import read_artifact_meta
 
     env = make_env(config.env_id, config.effective_env_kwargs(), action_transform=config.action_transform)
     try:
-        meta = json.loads((encoder_dir / "artifact.json").read_text())
+        meta = read_artifact_meta(encoder_dir)
         # the encoder sees the physics' observation; a phase block (phase_observation) is joined to its code
         encoded = env.unwrapped.physics.layout
         layout = encoded if meta.get("layout") is not None else None
@@ -148,12 +148,11 @@ def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
 
 def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) -> list[Any]:
     from musclewalk.training.callbacks import AtomicCheckpointCallback, CriticWarmupCallback, RewardTermsCallback
-
-    extra = None if plugin is None else plugin.save
     from musclewalk.training.vec import logged_terms
 
-    own = [RewardTermsCallback(logged_terms(config.env_id)), AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints,
-                                                           extra)]
+    extra = None if plugin is None else plugin.save
+    own = [RewardTermsCallback(logged_terms(config.env_id)),
+           AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints, extra)]
     if config.critic_warmup_steps > 0:
         own.append(CriticWarmupCallback(config.critic_warmup_steps))
     return own + ([] if plugin is None else list(plugin.callbacks))
@@ -359,9 +358,12 @@ def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> Tra
 
 
 def saved_timesteps(path: str | os.PathLike[str]) -> int:
-    """``num_timesteps`` of a saved SB3 model, read from the zip's ``data`` JSON (no model is built)."""
-    with zipfile.ZipFile(path) as z:
-        return int(json.loads(z.read("data"))["num_timesteps"])
+    """``num_timesteps`` of a saved SB3 model, read from the zip's ``data`` JSON (no model is built), after
+    checking the file (:func:`musclewalk.training.run.check_model_file`: a truncated or corrupt checkpoint is an
+    error naming it)."""
+    from musclewalk.training.run import check_model_file
+
+    return check_model_file(path)
 
 
 def _record_resume(run: Path, start: int, path: Path) -> None:

@@ -173,7 +173,9 @@ def wrap_normalization(venv: Any, config: TrainConfig, stats: str | os.PathLike[
     from stable_baselines3.common.vec_env import VecNormalize
 
     if stats is not None:
-        vn = VecNormalize.load(str(stats), venv)
+        from musclewalk.training.run import load_vecnormalize
+
+        vn = load_vecnormalize(stats, venv)
         vn.training = True
         return vn
     return VecNormalize(venv, norm_obs=True, norm_reward=config.normalize_reward, clip_obs=config.clip_obs,

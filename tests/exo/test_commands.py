@@ -22,7 +22,7 @@ def test_exo_train_then_evaluate_tiny(tmp_path, capsys):
     rep = json.loads((out / "exo_evaluation.json").read_text())
     assert rep["impairment"] == "stroke_l" and rep["device"] == "ankle" and rep["start_phases"] == [0.25]
     assert set(rep["conditions"]) == {"healthy_unassisted", "impaired_unassisted", "impaired_assisted"}
-    for cond, c in rep["conditions"].items():
+    for c in rep["conditions"].values():
         ep = c["episode_list"][0]
         assert ep["steps"] == 30 and ep["duration_s"] == 0.3
         assert ep["wearer_effort"] > 0 and ep["wearer_effort_ratio"] == ep["wearer_effort"] / 3.0

@@ -91,7 +91,7 @@ def test_bad_actions_and_fields():
     with pytest.raises(ValueError, match="unknown device"):
         ExoConfig.from_kwargs(device="knee")
     with pytest.raises(ValueError, match="wearer"):
-        ExoConfig.from_kwargs(wearer="sb3:run")
+        ExoConfig.from_kwargs(wearer="dqn:run")
 
 
 def test_healthy_effort_is_the_unimpaired_walkers():

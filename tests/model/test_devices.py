@@ -3,8 +3,17 @@ import numpy as np
 import pytest
 
 from musclewalk.model.assets import resolve_model
-from musclewalk.model.devices import (CUFF_LENGTH, CUFF_RADIUS, DEVICES, ExoDevice, add_cuffs, cuff_inertia,
-                                      device_dofs, load_device, rate_limited)
+from musclewalk.model.devices import (
+    CUFF_LENGTH,
+    CUFF_RADIUS,
+    DEVICES,
+    ExoDevice,
+    add_cuffs,
+    cuff_inertia,
+    device_dofs,
+    load_device,
+    rate_limited,
+)
 
 PLANAR = "gait14dof22musc_planar"
 

@@ -4,8 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from musclewalk.envs.walk import WalkEnv
 from musclewalk.envs.config import WalkConfig
+from musclewalk.envs.walk import WalkEnv
 from musclewalk.model.assets import resolve_model
 from musclewalk.model.fiber import muscle_parameters
 from musclewalk.model.impairments import IMPAIRMENTS, Impairment, apply_impairment, load_impairment
