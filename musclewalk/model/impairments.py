@@ -38,8 +38,12 @@ from typing import Any
 
 import mujoco
 
-from musclewalk.model.mjcf_build import (MUSCLE_PARAMETERS, MUSCLE_PARAMETERS_PREFIX, THELEN_PARAMETERS,
-                                         THELEN_PARAMETERS_PREFIX)
+from musclewalk.model.mjcf_build import (
+    MUSCLE_PARAMETERS,
+    MUSCLE_PARAMETERS_PREFIX,
+    THELEN_PARAMETERS,
+    THELEN_PARAMETERS_PREFIX,
+)
 
 _F0 = MUSCLE_PARAMETERS.index("max_isometric_force")
 _TAU = (THELEN_PARAMETERS.index("activation_time_constant"), THELEN_PARAMETERS.index("deactivation_time_constant"))

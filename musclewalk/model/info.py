@@ -80,7 +80,7 @@ def describe_worn(model: str, device: str | None = None, impairment: str | None 
         lines.append(f"  {'actuator':18s} {'peak (N m)':>10s} {'dof':>4s}")
         for (c, t), d in zip(dev.joints, dofs):
             lines.append(f"  {c:18s} {t:10.1f} {int(d):4d}")
-        lines.append(f"  cuffs: " + ", ".join(f"exo_cuff_{b} {w:.2f} kg" for b, w in dev.cuffs))
+        lines.append("  cuffs: " + ", ".join(f"exo_cuff_{b} {w:.2f} kg" for b, w in dev.cuffs))
         lines.append(f"  model mass {base:.3f} kg + {dev.added_mass:.3f} kg = {float(m.body_subtreemass[0]):.3f} kg")
     lines.append(describe(m))
     return "\n".join(lines)
