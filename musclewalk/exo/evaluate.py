@@ -298,6 +298,13 @@ def _phases(starts: Sequence[float | None]) -> str:
     return "random" if any(p is None for p in starts) else ", ".join(f"{p:.2f}" for p in starts)
 
 
+def condition_labels(report: dict[str, Any]) -> list[str]:
+    """Column titles of the three conditions; a healthy evaluation (no impairment) says so."""
+    if report.get("impairment") is None:
+        return ["healthy unassisted", "healthy unassisted (no impairment)", "healthy assisted"]
+    return [c.replace("_", " ") for c in CONDITIONS]
+
+
 def evaluation_markdown(report: dict[str, Any]) -> str:
     """The three conditions side by side (Markdown)."""
     c = report["conditions"]
@@ -321,7 +328,7 @@ def evaluation_markdown(report: dict[str, Any]) -> str:
              f"{report['seconds']:.0f} s (reset seeds {report['seed']}.."
              f"{report['seed'] + report['episodes'] - 1}, start phases {_phases(report['start_phases'])}); "
              f"healthy effort {report['healthy_effort']:.3f}. Means over episodes (RMSE and stance over the time "
-             "walked).", "", "| | " + " | ".join(c2.replace("_", " ") for c2 in CONDITIONS) + " |",
+             "walked).", "", "| | " + " | ".join(condition_labels(report)) + " |",
              "|---|" + "---|" * len(CONDITIONS)]
     for label, key, fmt in rows:
         lines.append(f"| {label} | " + " | ".join(fmt(c[k]["summary"].get(key, float("nan"))) for k in CONDITIONS)
