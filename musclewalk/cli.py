@@ -79,8 +79,21 @@ def _cmd_motion_info(a: argparse.Namespace) -> int:
 
 
 def _cmd_motion_convert(a: argparse.Namespace) -> int:
+    if a.file.lower().endswith((".mot", ".sto")):  # another OpenSim model's motion
+        from musclewalk.motion.convert import convert_opensim, read_mapping
+        from musclewalk.motion.mot import read_mot, write_mot
+
+        knee = {"auto": None, "yes": True, "no": False}[a.knee_flexion_positive]
+        t = convert_opensim(read_mot(a.file), mapping=read_mapping(a.from_), knee_flexion_positive=knee,
+                            belt_speed=a.belt_speed, fill_missing=a.fill_missing)
+        write_mot(a.out, t, precision=8)
+        print(f"wrote {a.out} ({t.n_rows} rows, gait14dof22musc's {len(t.columns) - 1} coordinates, knee flexion "
+              "negative, degrees)")
+        return 0
     from musclewalk.motion.asf_amc import convert_amc
 
+    if not a.asf:
+        raise ValueError(f"{a.file}: an .amc motion needs its skeleton: --asf FILE.asf")
     t = convert_amc(a.file, a.asf, a.out, fps=a.fps)
     print(f"wrote {a.out} ({t.n_rows} rows, {len(t.columns)} columns, {a.fps:g} Hz)")
     return 0
@@ -129,9 +142,19 @@ def build_parser() -> argparse.ArgumentParser:
     # ASF/AMC motion capture (musclewalk.motion.asf_amc)
     mi.add_argument("--asf", help="skeleton for an .amc FILE (retargeted to gait14dof22musc)")
     mi.add_argument("--fps", type=float, default=120.0, help="frame rate of an .amc FILE in Hz (CMU: 120)")
-    mc = mo.add_parser("convert", help="retarget an ASF/AMC motion to a gait14dof22musc .mot file")
-    mc.add_argument("file", help="motion (.amc)")
-    mc.add_argument("--asf", required=True, help="its skeleton (.asf)")
+    mc = mo.add_parser("convert", help="convert an OpenSim .mot of another model, or retarget an ASF/AMC motion, to "
+                       "a gait14dof22musc .mot file")
+    mc.add_argument("file", help="motion (.mot / .sto of an OpenSim model, or .amc)")
+    mc.add_argument("--asf", help="the .amc's skeleton (.asf)")
+    mc.add_argument("--from", dest="from_", default="opensim", help="a .mot's model: 'opensim' (gait2392, "
+                    "Rajagopal 2016, LaiArnold: gait14dof22musc's coordinate names) or a JSON file mapping "
+                    "gait14dof22musc coordinates to the file's columns (default: opensim)")
+    mc.add_argument("--knee-flexion-positive", choices=("auto", "yes", "no"), default="auto",
+                    help="a .mot's knee sign convention (auto: from the knee angles' range)")
+    mc.add_argument("--belt-speed", type=float, default=0.0,
+                    help="treadmill belt speed (m/s) added to pelvis_tx over time (default 0: overground)")
+    mc.add_argument("--fill-missing", action="store_true",
+                    help="coordinates the .mot lacks become 0 (a planar model's frontal plane) instead of an error")
     mc.add_argument("--out", required=True, help=".mot file to write")
     mc.add_argument("--fps", type=float, default=120.0, help="frame rate in Hz (default 120, the CMU rate)")
     mc.set_defaults(func=_cmd_motion_convert)

@@ -115,6 +115,93 @@ def to_gait14dof22musc(
     )
 
 
+#: ``--from`` of ``musclewalk motion convert``: the OpenSim gait2392 / Rajagopal 2016 / LaiArnold families, whose
+#: coordinate names are gait14dof22musc's (only the knee's sign may differ).
+OPENSIM_FAMILY = "opensim"
+
+
+def detect_knee_flexion_positive(table: MotionTable) -> bool:
+    """Whether a walking motion's knee angles are flexion-positive (Rajagopal 2016, LaiArnold) or
+    flexion-negative (gait2392, gait14dof22musc), from their range: walking flexes the knee by 50-70 deg.
+
+    Raises:
+        KeyError: no ``knee_angle_r`` / ``knee_angle_l`` column.
+        ValueError: the range is ambiguous (the knee both flexes and extends by more than 20 deg): give the
+            convention explicitly.
+    """
+    deg = to_degrees(table)
+    knees = [c for c in ("knee_angle_r", "knee_angle_l") if c in deg.columns]
+    if not knees:
+        raise KeyError(f"motion {table.name!r} has no knee_angle_r / knee_angle_l column to detect the knee sign")
+    k = np.concatenate([deg.data[:, deg.index(c)] for c in knees])
+    lo, hi = float(np.min(k)), float(np.max(k))
+    if hi > 20.0 and lo > -20.0:
+        return True
+    if lo < -20.0 and hi < 20.0:
+        return False
+    raise ValueError(f"motion {table.name!r}: knee angles span {lo:.1f}..{hi:.1f} deg, so their sign convention "
+                     "cannot be told; pass --knee-flexion-positive yes or no")
+
+
+def remap(table: MotionTable, mapping: dict[str, str], *, fill_missing: bool = False) -> MotionTable:
+    """Rename source columns to gait14dof22musc coordinates (``mapping``: target name -> source column; the
+    others keep their names) and, with ``fill_missing``, add the coordinates the source lacks as zeros (a
+    planar model's frontal-plane coordinates, say).
+
+    Raises:
+        KeyError: a mapped source column is not in the table.
+    """
+    bad = {k: v for k, v in mapping.items() if v not in table.columns}
+    if bad:
+        raise KeyError(f"motion {table.name!r}: mapped source columns {sorted(bad.values())} are not in the file "
+                       f"(columns: {', '.join(table.columns[1:])})")
+    if unknown := sorted(set(mapping) - set(GAIT14DOF22MUSC_COORDINATES)):
+        raise KeyError(f"mapping targets {unknown} are not gait14dof22musc coordinates "
+                       f"({', '.join(GAIT14DOF22MUSC_COORDINATES)})")
+    source_of = {c: mapping.get(c, c) for c in GAIT14DOF22MUSC_COORDINATES}
+    cols, data = ["time"], [table.data[:, 0]]
+    for c, src in source_of.items():
+        if src in table.columns:
+            cols.append(c)
+            data.append(table.data[:, table.index(src)])
+        elif fill_missing:
+            cols.append(c)
+            data.append(np.zeros(table.data.shape[0]))
+    return MotionTable(table.name, tuple(cols), np.stack(data, axis=1), in_degrees=table.in_degrees,
+                       header=dict(table.header), comments=tuple(table.comments))
+
+
+def convert_opensim(table: MotionTable, *, mapping: dict[str, str] | None = None,
+                    knee_flexion_positive: bool | None = None, belt_speed: float = 0.0,
+                    fill_missing: bool = False, name: str | None = None) -> MotionTable:
+    """Another OpenSim model's walking motion in gait14dof22musc's coordinates (``musclewalk motion convert
+    IN.mot --from opensim|MAPPING.json``): :func:`remap`, the knee convention detected
+    (:func:`detect_knee_flexion_positive`) unless given, then :func:`to_gait14dof22musc`."""
+    t = remap(table, mapping or {}, fill_missing=fill_missing)
+    kfp = detect_knee_flexion_positive(t) if knee_flexion_positive is None else knee_flexion_positive
+    return to_gait14dof22musc(t, kfp, belt_speed=belt_speed, name=name)
+
+
+def read_mapping(spec: str) -> dict[str, str]:
+    """``--from``: :data:`OPENSIM_FAMILY` (no renaming) or a JSON file of ``{"gait14dof22musc coordinate":
+    "source column"}``.
+
+    Raises:
+        ValueError: neither; or a file that is not a JSON object of strings (named).
+    """
+    if spec == OPENSIM_FAMILY:
+        return {}
+    from musclewalk.configs import read_json_object
+
+    if not Path(spec).is_file():
+        raise ValueError(f"--from {spec!r}: neither {OPENSIM_FAMILY!r} nor a JSON mapping file")
+    raw = read_json_object(spec)
+    bad = {k: v for k, v in raw.items() if not isinstance(v, str)}
+    if bad:
+        raise ValueError(f"{spec}: a mapping is target coordinate -> source column name (strings); got {bad}")
+    return dict(raw)
+
+
 @dataclass(frozen=True)
 class Conversion:
     """One committed conversion: ``imitation_data/raw/<source>`` -> ``imitation_data/<target>``."""

@@ -83,12 +83,16 @@ class GaitCycle:
         start: heel-strike time (s) that opens the cycle.
         end: the same foot's next heel-strike time (s).
         stride_length: forward (``pelvis_tx``) displacement over the cycle (m); 0 if there is no pelvis_tx.
+        from_step: the cycle was built from one step (``start`` to the other foot's strike at the midpoint
+            ``(start + end) / 2``) and that step mirrored, for a recording without a complete cycle; ``end``
+            then lies beyond the recording.
     """
 
     side: Literal["r", "l"]
     start: float
     end: float
     stride_length: float
+    from_step: bool = False
 
     @property
     def duration(self) -> float:
@@ -378,8 +382,16 @@ class ReferenceMotion:
         peak_threshold_deg: float = 40.0,
         window: float = 0.35,
         name: str | None = None,
+        one_step: bool = True,
     ) -> ReferenceMotion:
         """Build a reference from a motion table (degrees or radians; all non-time columns are coordinates).
+
+        A recording with no complete gait cycle (two heel strikes of the same foot) but one step (a heel strike
+        followed by the other foot's) still gives a reference with ``one_step`` (default): the cycle is that
+        step followed by its left-right mirror (:func:`mirror_coordinates`; a symmetric gait assumed), its
+        duration twice the step time and its stride twice the step length; the step's own asymmetry (its end
+        against the mirror of its start) is spread linearly over it, so the cycle is continuous at mid-cycle.
+        ``cycles`` then holds cycles with ``from_step=True``.
 
         Args:
             table: the recording; needs ``knee_angle_r`` (and ``knee_angle_l`` with ``mirror_left``).
@@ -390,12 +402,14 @@ class ReferenceMotion:
             peak_threshold_deg: minimum swing knee-flexion peak for the event detector (deg).
             window: event search window after each swing peak (s).
             name: label (default: the table's name).
+            one_step: build the cycle from one mirrored step when there is no complete cycle (above).
 
         Raises:
-            ValueError: no complete gait cycle was found, or the table cannot be mirrored.
+            ValueError: no complete gait cycle (nor, with ``one_step``, a step) was found, or the table cannot
+                be mirrored.
         """
-        if n_phase < 4:
-            raise ValueError(f"n_phase must be >= 4, got {n_phase}")
+        if n_phase < 4 or (one_step and n_phase % 2):
+            raise ValueError(f"n_phase must be >= 4 (and even with one_step), got {n_phase}")
         rad = to_radians(table)
         names = rad.coordinate_names
         t = np.array(rad.time)
@@ -411,31 +425,61 @@ class ReferenceMotion:
         j_tx = names.index(_PROGRESSION) if _PROGRESSION in names else None
         centered = [names.index(c) for c in _CENTERED if c in names] if center_heading else []
 
+        def advance(a: float, b: float) -> float:
+            if j_tx is None:
+                return 0.0
+            x = spline(np.array([a, b]))[:, j_tx]
+            return float(x[1] - x[0])
+
         candidates: list[GaitCycle] = []
-        for side in sides:
+        strikes: dict[str, FloatArray] = {}
+        for side in ["r", "l"] if one_step and mirror_left else sides:
             knee = f"knee_angle_{side}"
             if knee not in names:
                 raise ValueError(f"{table.name!r} has no {knee!r} column for gait-event detection")
             events = detect_heel_strikes(t, knee_sign * q[:, names.index(knee)], peak_threshold=threshold,
                                          window=window)
+            strikes[side] = events
+            if side not in sides:
+                continue
             for a, b in zip(events[:-1], events[1:], strict=True):
-                length = 0.0
-                if j_tx is not None:
-                    x = spline(np.array([a, b]))[:, j_tx]
-                    length = float(x[1] - x[0])
-                candidates.append(GaitCycle(side, float(a), float(b), length))
+                candidates.append(GaitCycle(side, float(a), float(b), advance(a, b)))
+        if not candidates and one_step and mirror_left:
+            # one step: a strike of one foot, then the other's (0.25..1.0 s later), mirrored into a full cycle
+            for side, other in (("r", "l"), ("l", "r")):
+                for a in strikes[side]:
+                    later = strikes[other][strikes[other] > a]
+                    if later.size and 0.25 <= later[0] - a <= 1.0:
+                        b = float(later[0])
+                        candidates.append(GaitCycle(side, float(a), float(a + 2 * (b - a)), 2 * advance(a, b),
+                                                    from_step=True))
         if not candidates:
             raise ValueError(
                 f"no complete gait cycle in {table.name!r} ({t[0]:.2f}-{t[-1]:.2f} s): "
                 "need two heel-strike events of the same foot"
+                + (" (or, for one mirrored step, a strike of each foot)" if one_step and mirror_left else "")
             )
         median = float(np.median([c.duration for c in candidates]))
         cycles = tuple(sorted((c for c in candidates if abs(c.duration - median) <= 0.25 * median),
                               key=lambda c: c.start))
 
         samples = []
+        half = n_phase // 2
         for c in cycles:
-            y = spline(c.start + grid * c.duration)
+            if c.from_step:  # the step, then its mirror advanced by the step length
+                step = spline(c.start + np.arange(half + 1) / half * (c.duration / 2))
+                # spread the step's own asymmetry linearly over it, so that it ends where its mirror starts
+                # (continuous at mid-cycle, periodic at the wrap); not the progression
+                gap = mirror_coordinates(names, step[0]) - step[-1]
+                if j_tx is not None:
+                    gap[j_tx] = 0.0
+                step = step + np.outer(np.arange(half + 1) / half, gap)
+                second = mirror_coordinates(names, step[1:])
+                if j_tx is not None:
+                    second[:, j_tx] += step[-1, j_tx] - step[0, j_tx]
+                y = np.concatenate([step, second])
+            else:
+                y = spline(c.start + grid * c.duration)
             if c.side == "l":
                 y = mirror_coordinates(names, y)
             drift = y[-1] - y[0]
