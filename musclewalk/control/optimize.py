@@ -106,6 +106,9 @@ class OptimizeConfig:
         "help": "reference phases the episodes of each candidate start at (several: robustness)"})
     init_activation: float = field(default=0.1, metadata={
         "help": "every muscle's activation at reset (the stance leg's force feedback needs > 0 to start)"})
+    reference: str = field(default="overground", metadata={
+        "help": "reference motion the episodes start from and the gait term compares with: 'overground', "
+                "'treadmill' or a gait14dof22musc .mot (musclewalk motion convert)"})
     fall_weight: float = field(default=100.0, metadata={"help": "cost of falling at once (times 1 - t/T)"})
     speed_weight: float = field(default=20.0, metadata={"help": "cost per m/s of mean speed error"})
     effort_weight: float = field(default=0.2, metadata={"help": "cost per unit of mean sum of activation^2"})
@@ -162,7 +165,10 @@ class OptimizeConfig:
 
     @property
     def env_kwargs(self) -> dict[str, Any]:
-        return {"init": "reference", "init_activation": self.init_activation}
+        kw: dict[str, Any] = {"init": "reference", "init_activation": self.init_activation}
+        if self.reference != "overground":  # the env's default; parameter files of overground runs stay as they were
+            kw["reference"] = self.reference
+        return kw
 
     @property
     def max_episode_steps(self) -> int:
@@ -498,7 +504,8 @@ def _thaw(blob: bytes) -> RunState:
 def _check_resume(cfg: OptimizeConfig, run_dir: Path) -> None:
     saved = read_json_object(run_dir / CONFIG_FILE)
     now = cfg.to_dict()
-    diff = [k for k in now if k not in RESUMABLE and saved.get(k) != now[k]]
+    defaults = {f.name: f.default for f in dataclasses.fields(OptimizeConfig)}
+    diff = [k for k in now if k not in RESUMABLE and saved.get(k, defaults.get(k)) != now[k]]
     if diff:
         d = ", ".join(f"{k}: {saved.get(k)!r} -> {now[k]!r}" for k in diff)
         raise ValueError(f"{run_dir / CONFIG_FILE}: a resumed run must keep its config (only {', '.join(RESUMABLE)} "

@@ -63,6 +63,9 @@ class CollectConfig:
     seed: int = field(default=0, metadata={"help": "base seed of env resets and policy noise"})
     init: str = field(default="reference", metadata={
         "help": "env start state: 'reference' (random phase of the reference cycle) or 'default' (ignored by sb3)"})
+    reference: str = field(default="overground", metadata={
+        "help": "the env's reference motion: 'overground', 'treadmill' or a gait14dof22musc .mot (musclewalk motion "
+                "convert) (ignored by sb3, whose run fixes it)"})
     reset_noise_scale: float = field(default=0.05, metadata={
         "help": "uniform reset noise on rotational coordinates and speeds, rad and rad/s (ignored by sb3)"})
     random_tau: float = field(default=0.1, metadata={"help": "random policy: low-pass time constant (s)"})
@@ -94,14 +97,15 @@ def make_policy(cfg: CollectConfig) -> Any:
     """The behaviour policy :class:`CollectConfig` names (see :mod:`musclewalk.datasets.policies`)."""
     from musclewalk.datasets.policies import ReferencePD, SB3Policy, SmoothedRandomExcitation, reflex_policy
 
-    kw = {"init": cfg.init, "reset_noise_scale": cfg.reset_noise_scale}
+    own = {} if cfg.reference == "overground" else {"reference": cfg.reference}  # the default stays implicit
+    kw = {"init": cfg.init, "reset_noise_scale": cfg.reset_noise_scale, **own}
     if cfg.policy == "random":
         return SmoothedRandomExcitation(cfg.env_id, kw, cfg.random_tau, cfg.random_low, cfg.random_high)
     if cfg.policy == "reference":
         return ReferencePD(cfg.env_id, kw, cfg.reference_kp, cfg.reference_kd, cfg.reference_ridge,
                            cfg.reference_baseline)
     if cfg.policy.startswith("reflex:"):  # its env (and start) come from the parameter file, reset noise from here
-        return reflex_policy(cfg.policy[len("reflex:"):], {"reset_noise_scale": cfg.reset_noise_scale})
+        return reflex_policy(cfg.policy[len("reflex:"):], {"reset_noise_scale": cfg.reset_noise_scale, **own})
     return SB3Policy(cfg.policy[len("sb3:"):], cfg.sb3_deterministic)
 
 

@@ -86,3 +86,28 @@ def test_one_command_then_the_reference_of_the_env(tmp_path, capsys):
     assert main(["motion", "convert", str(trial), "--from", str(bad), "--out", str(tmp_path / "x.mot")]) == 2
     assert "map.json" in capsys.readouterr().err
     assert not (tmp_path / "x.mot").exists()
+
+
+def test_reference_is_accepted_wherever_the_env_is_configured(tmp_path):
+    """see collect (CollectConfig.reference), control optimize (OptimizeConfig.reference) and act train
+    (env_kwargs) all build their envs on a user's reference."""
+    from musclewalk.control.optimize import OptimizeConfig
+    from musclewalk.datasets.collect import CollectConfig, make_policy
+    from musclewalk.training.config import TrainConfig
+
+    trial = tmp_path / "trial.mot"
+    write_mot(trial, _crop(read_mot(RAJAGOPAL), 0.0, 1.3))
+    ref = tmp_path / "mine.mot"
+    write_mot(ref, convert_opensim(read_mot(trial)))
+    mine = ReferenceMotion.from_mot(ref)
+    pol = make_policy(CollectConfig(env_id="musclewalk/Walk2D-v2", policy="reference", reference=str(ref)))
+    env = pol.make_env(20)
+    assert env.unwrapped.reference.cycle_duration == pytest.approx(mine.cycle_duration)
+    env.close()
+    reflex = make_policy(CollectConfig(policy="reflex:assets/controllers/reflex_2d_1.25_v2.json",
+                                       reference=str(ref)))
+    assert reflex.env_kwargs["reference"] == str(ref)
+    assert OptimizeConfig(env="Walk2D", reference=str(ref)).env_kwargs["reference"] == str(ref)
+    assert "reference" not in OptimizeConfig(env="Walk2D").env_kwargs  # the default stays implicit
+    cfg = TrainConfig.from_preset("walk", env_id="musclewalk/Walk2D-v2", env_kwargs={"reference": str(ref)})
+    assert cfg.effective_env_kwargs()["reference"] == str(ref)
