@@ -211,6 +211,97 @@ def _readonly(a: ArrayLike, shape: tuple[int, ...] | None = None, what: str = "a
     return arr
 
 
+def _trial_cycles(table: MotionTable, *, knee_flexion_positive: bool, mirror_left: bool, center_heading: bool,
+                  n_phase: int, peak_threshold_deg: float, window: float, one_step: bool
+                  ) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray, float, tuple[GaitCycle, ...],
+                             list[FloatArray], int | None]:
+    """One recording's cycles and their samples (steps 1-4 of the module docstring, before averaging): the
+    coordinate names, time ``(n,)``, positions and velocities ``(n, n_coords)``, sample rate (Hz), the kept
+    cycles, one ``(n_phase, n_coords)`` array per cycle, and the index of ``pelvis_tx`` (None without it)."""
+    rad = to_radians(table)
+    names = rad.coordinate_names
+    t = np.array(rad.time)
+    q = np.array(rad.data[:, 1:])
+    qd = np.gradient(q, t, axis=0, edge_order=2)
+    sample_rate = 1.0 / float(np.median(np.diff(t)))
+    knee_sign = 1.0 if knee_flexion_positive else -1.0
+    sides: list[Literal["r", "l"]] = ["r", "l"] if mirror_left else ["r"]
+    threshold = float(np.deg2rad(peak_threshold_deg))
+
+    spline = CubicSpline(t, q, axis=0)
+    grid = np.arange(n_phase + 1) / n_phase
+    j_tx = names.index(_PROGRESSION) if _PROGRESSION in names else None
+    centered = [names.index(c) for c in _CENTERED if c in names] if center_heading else []
+
+    def advance(a: float, b: float) -> float:
+        if j_tx is None:
+            return 0.0
+        x = spline(np.array([a, b]))[:, j_tx]
+        return float(x[1] - x[0])
+
+    candidates: list[GaitCycle] = []
+    strikes: dict[str, FloatArray] = {}
+    for side in ["r", "l"] if one_step and mirror_left else sides:
+        knee = f"knee_angle_{side}"
+        if knee not in names:
+            raise ValueError(f"{table.name!r} has no {knee!r} column for gait-event detection")
+        events = detect_heel_strikes(t, knee_sign * q[:, names.index(knee)], peak_threshold=threshold,
+                                     window=window)
+        strikes[side] = events
+        if side not in sides:
+            continue
+        for a, b in zip(events[:-1], events[1:], strict=True):
+            candidates.append(GaitCycle(side, float(a), float(b), advance(a, b)))
+    if not candidates and one_step and mirror_left:
+        # one step: a strike of one foot, then the other's (0.25..1.0 s later), mirrored into a full cycle
+        for side, other in (("r", "l"), ("l", "r")):
+            for a in strikes[side]:
+                later = strikes[other][strikes[other] > a]
+                if later.size and 0.25 <= later[0] - a <= 1.0:
+                    b = float(later[0])
+                    candidates.append(GaitCycle(side, float(a), float(a + 2 * (b - a)), 2 * advance(a, b),
+                                                from_step=True))
+    if not candidates:
+        raise ValueError(
+            f"no complete gait cycle in {table.name!r} ({t[0]:.2f}-{t[-1]:.2f} s): "
+            "need two heel-strike events of the same foot"
+            + (" (or, for one mirrored step, a strike of each foot)" if one_step and mirror_left else "")
+        )
+    median = float(np.median([c.duration for c in candidates]))
+    cycles = tuple(sorted((c for c in candidates if abs(c.duration - median) <= 0.25 * median),
+                          key=lambda c: c.start))
+
+    samples = []
+    half = n_phase // 2
+    for c in cycles:
+        if c.from_step:  # the step, then its mirror advanced by the step length
+            step = spline(c.start + np.arange(half + 1) / half * (c.duration / 2))
+            # spread the step's own asymmetry linearly over it, so that it ends where its mirror starts
+            # (continuous at mid-cycle, periodic at the wrap); not the progression
+            gap = mirror_coordinates(names, step[0]) - step[-1]
+            if j_tx is not None:
+                gap[j_tx] = 0.0
+            step = step + np.outer(np.arange(half + 1) / half, gap)
+            second = mirror_coordinates(names, step[1:])
+            if j_tx is not None:
+                second[:, j_tx] += step[-1, j_tx] - step[0, j_tx]
+            y = np.concatenate([step, second])
+        else:
+            y = spline(c.start + grid * c.duration)
+        if c.side == "l":
+            y = mirror_coordinates(names, y)
+        drift = y[-1] - y[0]
+        if j_tx is not None:
+            y[:, j_tx] -= y[0, j_tx]
+            drift[j_tx] = 0.0
+            y[:, j_tx] -= c.stride_length * grid  # residual, 0 at both ends
+        y -= np.outer(grid - 0.5, drift)
+        if centered:
+            y[:, centered] -= y[:-1, centered].mean(axis=0)
+        samples.append(y[:-1])
+    return names, t, q, qd, sample_rate, cycles, samples, j_tx
+
+
 @dataclass(frozen=True, eq=False)
 class ReferenceMotion:
     """A reference recording plus its periodic mean gait cycle.
@@ -408,89 +499,50 @@ class ReferenceMotion:
             ValueError: no complete gait cycle (nor, with ``one_step``, a step) was found, or the table cannot
                 be mirrored.
         """
+        return cls.from_tables([table], knee_flexion_positive=knee_flexion_positive, mirror_left=mirror_left,
+                               center_heading=center_heading, n_phase=n_phase,
+                               peak_threshold_deg=peak_threshold_deg, window=window, name=name, one_step=one_step)
+
+    @classmethod
+    def from_tables(
+        cls,
+        tables: Sequence[MotionTable],
+        *,
+        knee_flexion_positive: bool = False,
+        mirror_left: bool = True,
+        center_heading: bool = True,
+        n_phase: int = 100,
+        peak_threshold_deg: float = 40.0,
+        window: float = 0.35,
+        name: str | None = None,
+        one_step: bool = True,
+    ) -> ReferenceMotion:
+        """A reference from several trials of the same walk: every trial's cycles (each kept or dropped by its
+        own duration median; one mirrored step for a trial without a cycle, see :meth:`from_table`) averaged
+        together. The trials must have the same coordinates. ``time``, ``positions`` and ``velocities`` are
+        the first trial's; each cycle's ``start`` / ``end`` are times of its own trial. Arguments as
+        :meth:`from_table`.
+
+        Raises:
+            ValueError: no trial, trials with different coordinates, or a trial without a cycle or step.
+        """
+        if not tables:
+            raise ValueError("from_tables needs at least one motion table")
         if n_phase < 4 or (one_step and n_phase % 2):
             raise ValueError(f"n_phase must be >= 4 (and even with one_step), got {n_phase}")
-        rad = to_radians(table)
-        names = rad.coordinate_names
-        t = np.array(rad.time)
-        q = np.array(rad.data[:, 1:])
-        qd = np.gradient(q, t, axis=0, edge_order=2)
-        sample_rate = 1.0 / float(np.median(np.diff(t)))
-        knee_sign = 1.0 if knee_flexion_positive else -1.0
-        sides: list[Literal["r", "l"]] = ["r", "l"] if mirror_left else ["r"]
-        threshold = float(np.deg2rad(peak_threshold_deg))
-
-        spline = CubicSpline(t, q, axis=0)
+        trials = [_trial_cycles(tb, knee_flexion_positive=knee_flexion_positive, mirror_left=mirror_left,
+                                center_heading=center_heading, n_phase=n_phase,
+                                peak_threshold_deg=peak_threshold_deg, window=window, one_step=one_step)
+                  for tb in tables]
+        names, t, q, qd, sample_rate, _, _, j_tx = trials[0]
+        for tb, tr in zip(tables[1:], trials[1:]):
+            if tr[0] != names:
+                raise ValueError(f"trial {tb.name!r} has other coordinates than {tables[0].name!r}: "
+                                 f"{sorted(set(tr[0]) ^ set(names))}")
+        cycles = tuple(c for tr in trials for c in tr[5])
+        samples = [y for tr in trials for y in tr[6]]
         grid = np.arange(n_phase + 1) / n_phase
-        j_tx = names.index(_PROGRESSION) if _PROGRESSION in names else None
-        centered = [names.index(c) for c in _CENTERED if c in names] if center_heading else []
-
-        def advance(a: float, b: float) -> float:
-            if j_tx is None:
-                return 0.0
-            x = spline(np.array([a, b]))[:, j_tx]
-            return float(x[1] - x[0])
-
-        candidates: list[GaitCycle] = []
-        strikes: dict[str, FloatArray] = {}
-        for side in ["r", "l"] if one_step and mirror_left else sides:
-            knee = f"knee_angle_{side}"
-            if knee not in names:
-                raise ValueError(f"{table.name!r} has no {knee!r} column for gait-event detection")
-            events = detect_heel_strikes(t, knee_sign * q[:, names.index(knee)], peak_threshold=threshold,
-                                         window=window)
-            strikes[side] = events
-            if side not in sides:
-                continue
-            for a, b in zip(events[:-1], events[1:], strict=True):
-                candidates.append(GaitCycle(side, float(a), float(b), advance(a, b)))
-        if not candidates and one_step and mirror_left:
-            # one step: a strike of one foot, then the other's (0.25..1.0 s later), mirrored into a full cycle
-            for side, other in (("r", "l"), ("l", "r")):
-                for a in strikes[side]:
-                    later = strikes[other][strikes[other] > a]
-                    if later.size and 0.25 <= later[0] - a <= 1.0:
-                        b = float(later[0])
-                        candidates.append(GaitCycle(side, float(a), float(a + 2 * (b - a)), 2 * advance(a, b),
-                                                    from_step=True))
-        if not candidates:
-            raise ValueError(
-                f"no complete gait cycle in {table.name!r} ({t[0]:.2f}-{t[-1]:.2f} s): "
-                "need two heel-strike events of the same foot"
-                + (" (or, for one mirrored step, a strike of each foot)" if one_step and mirror_left else "")
-            )
-        median = float(np.median([c.duration for c in candidates]))
-        cycles = tuple(sorted((c for c in candidates if abs(c.duration - median) <= 0.25 * median),
-                              key=lambda c: c.start))
-
-        samples = []
-        half = n_phase // 2
-        for c in cycles:
-            if c.from_step:  # the step, then its mirror advanced by the step length
-                step = spline(c.start + np.arange(half + 1) / half * (c.duration / 2))
-                # spread the step's own asymmetry linearly over it, so that it ends where its mirror starts
-                # (continuous at mid-cycle, periodic at the wrap); not the progression
-                gap = mirror_coordinates(names, step[0]) - step[-1]
-                if j_tx is not None:
-                    gap[j_tx] = 0.0
-                step = step + np.outer(np.arange(half + 1) / half, gap)
-                second = mirror_coordinates(names, step[1:])
-                if j_tx is not None:
-                    second[:, j_tx] += step[-1, j_tx] - step[0, j_tx]
-                y = np.concatenate([step, second])
-            else:
-                y = spline(c.start + grid * c.duration)
-            if c.side == "l":
-                y = mirror_coordinates(names, y)
-            drift = y[-1] - y[0]
-            if j_tx is not None:
-                y[:, j_tx] -= y[0, j_tx]
-                drift[j_tx] = 0.0
-                y[:, j_tx] -= c.stride_length * grid  # residual, 0 at both ends
-            y -= np.outer(grid - 0.5, drift)
-            if centered:
-                y[:, centered] -= y[:-1, centered].mean(axis=0)
-            samples.append(y[:-1])
+        table = tables[0]
         stack = np.stack(samples)  # (n_cycles, n_phase, n_coords)
         mean = stack.mean(axis=0)
         std = stack.std(axis=0)

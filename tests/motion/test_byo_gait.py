@@ -111,3 +111,22 @@ def test_reference_is_accepted_wherever_the_env_is_configured(tmp_path):
     assert "reference" not in OptimizeConfig(env="Walk2D").env_kwargs  # the default stays implicit
     cfg = TrainConfig.from_preset("walk", env_id="musclewalk/Walk2D-v2", env_kwargs={"reference": str(ref)})
     assert cfg.effective_env_kwargs()["reference"] == str(ref)
+
+
+def test_several_trials_of_the_same_walk():
+    t = read_mot(RAJAGOPAL)
+    full = ReferenceMotion.from_table(t, knee_flexion_positive=True)
+    a, b = _crop(t, 0.0, 1.3), _crop(t, 0.5, 1.9)  # one step each: a right one, a left one
+    both = ReferenceMotion.from_tables([a, b], knee_flexion_positive=True)
+    assert [c.side for c in both.cycles] == ["r", "l"] and all(c.from_step for c in both.cycles)
+    singles = [ReferenceMotion.from_table(x, knee_flexion_positive=True) for x in (a, b)]
+    # the average of the trials' cycles, and closer to the whole recording's than either trial alone
+    np.testing.assert_allclose(both.cycle_positions,
+                               (singles[0].cycle_positions + singles[1].cycle_positions) / 2, atol=1e-9)
+    assert both.cycle_duration == pytest.approx(np.mean([s.cycle_duration for s in singles]))
+    err = lambda r: float(np.sqrt(np.mean((r.cycle_positions - full.cycle_positions)[:, 6:] ** 2)))  # noqa: E731
+    assert err(both) < min(err(s) for s in singles)
+    other = MotionTable("other", tuple(c for c in t.columns if c != "lumbar_bending"),
+                        np.delete(t.data, t.index("lumbar_bending"), axis=1), in_degrees=True)
+    with pytest.raises(ValueError, match="other coordinates"):
+        ReferenceMotion.from_tables([a, other], knee_flexion_positive=True)
