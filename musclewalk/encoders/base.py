@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import abc
 import datetime as _dt
+import glob
 import json
 import logging
 import os
@@ -271,6 +272,21 @@ def _run(net: nn.Module, arr: np.ndarray) -> np.ndarray:
         return np.concatenate([net(torch.from_numpy(arr[s : s + _CHUNK])).numpy() for s in range(0, len(arr), _CHUNK)])
 
 
+def _recover_interrupted(path: Path) -> None:
+    """Clean up after an :func:`atomic_write_dir` of ``path`` killed with -9: its hidden ``.<name>.tmp-*``
+    folders are removed, and an old artifact moved aside (``.<name>.old-*/artifact``) is put back if ``path``
+    is missing (killed between the two renames), else removed."""
+    if not path.parent.is_dir():
+        return
+    name = glob.escape(path.name)
+    for tmp in path.parent.glob(f".{name}.tmp-*"):
+        shutil.rmtree(tmp, ignore_errors=True)
+    for old in path.parent.glob(f".{name}.old-*"):
+        if not path.exists() and (old / "artifact").is_dir():
+            os.replace(old / "artifact", path)
+        shutil.rmtree(old, ignore_errors=True)
+
+
 def atomic_write_dir(path: Path, write: Callable[[Path], None]) -> Path:
     """Create directory ``path`` by calling ``write(tmp)`` on a hidden sibling, then renaming it into place.
 
@@ -280,6 +296,7 @@ def atomic_write_dir(path: Path, write: Callable[[Path], None]) -> Path:
     the old artifact survives as ``.<name>.old-*`` next to it).
     """
     path = Path(path)
+    _recover_interrupted(path)
     if path.exists():
         if not path.is_dir() or (any(path.iterdir()) and not (path / ARTIFACT_FILE).is_file()):
             raise FileExistsError(f"{path} exists and is not an encoder artifact; refusing to replace it")
