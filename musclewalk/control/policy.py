@@ -34,3 +34,13 @@ class Policy(Protocol):
 
     def describe(self) -> dict[str, Any]:
         """JSON-ready description for the dataset's provenance."""
+
+
+def split_policy_spec(spec: str, kinds: tuple[str, ...], what: str, argument: str, example: str) -> tuple[str, str]:
+    """``"KIND:ARGUMENT"`` -> ``(KIND, ARGUMENT)`` for one of ``kinds`` (a demonstrator ``reflex:PATH``, a wearer
+    ``sb3:RUN``); anything else is a ``ValueError`` naming ``what`` (the option), the accepted forms and
+    ``example``."""
+    kind, sep, rest = spec.partition(":")
+    if not sep or kind not in kinds or not rest:
+        raise ValueError(f"{what} {spec!r}: expected {' or '.join(k + ':' + argument for k in kinds)}, e.g. {example}")
+    return kind, rest

@@ -55,11 +55,10 @@ def controller_file(name_or_path: str) -> Path:
 
 def split_wearer(spec: str) -> tuple[str, str]:
     """``"reflex:NAME_OR_PATH"`` -> ``("reflex", "NAME_OR_PATH")``; ValueError naming the accepted forms."""
-    kind, sep, rest = spec.partition(":")
-    if not sep or kind not in WEARER_KINDS or not rest:
-        raise ValueError(f"wearer {spec!r}: expected {' or '.join(k + ':NAME_OR_PATH' for k in WEARER_KINDS)}, "
-                         "e.g. reflex:reflex_2d_1.25_v2 or sb3:runs/walk2d")
-    return kind, rest
+    from musclewalk.control.policy import split_policy_spec
+
+    return split_policy_spec(spec, WEARER_KINDS, "wearer", "NAME_OR_PATH",
+                             "reflex:reflex_2d_1.25_v2 or sb3:runs/walk2d")
 
 
 class PolicyWearer:

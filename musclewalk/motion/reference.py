@@ -41,7 +41,7 @@ import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -462,20 +462,9 @@ class ReferenceMotion:
 
     # ----------------------------------------------------------------------------------------------
     @classmethod
-    def from_table(
-        cls,
-        table: MotionTable,
-        *,
-        knee_flexion_positive: bool = False,
-        mirror_left: bool = True,
-        center_heading: bool = True,
-        n_phase: int = 100,
-        peak_threshold_deg: float = 40.0,
-        window: float = 0.35,
-        name: str | None = None,
-        one_step: bool = True,
-    ) -> ReferenceMotion:
-        """Build a reference from a motion table (degrees or radians; all non-time columns are coordinates).
+    def from_table(cls, table: MotionTable, **kwargs: Any) -> ReferenceMotion:
+        """Build a reference from one motion table (degrees or radians; all non-time columns are coordinates):
+        :meth:`from_tables` of ``[table]``, keyword arguments as there.
 
         A recording with no complete gait cycle (two heel strikes of the same foot) but one step (a heel strike
         followed by the other foot's) still gives a reference with ``one_step`` (default): the cycle is that
@@ -483,25 +472,8 @@ class ReferenceMotion:
         duration twice the step time and its stride twice the step length; the step's own asymmetry (its end
         against the mirror of its start) is spread linearly over it, so the cycle is continuous at mid-cycle.
         ``cycles`` then holds cycles with ``from_step=True``.
-
-        Args:
-            table: the recording; needs ``knee_angle_r`` (and ``knee_angle_l`` with ``mirror_left``).
-            knee_flexion_positive: the table's knee sign convention (False: gait14dof22musc, flexion < 0).
-            mirror_left: also use left cycles, mirrored into right-referenced cycles.
-            center_heading: remove each cycle's mean ``pelvis_rotation`` and ``pelvis_tz``.
-            n_phase: mean-cycle samples per cycle (>= 4).
-            peak_threshold_deg: minimum swing knee-flexion peak for the event detector (deg).
-            window: event search window after each swing peak (s).
-            name: label (default: the table's name).
-            one_step: build the cycle from one mirrored step when there is no complete cycle (above).
-
-        Raises:
-            ValueError: no complete gait cycle (nor, with ``one_step``, a step) was found, or the table cannot
-                be mirrored.
         """
-        return cls.from_tables([table], knee_flexion_positive=knee_flexion_positive, mirror_left=mirror_left,
-                               center_heading=center_heading, n_phase=n_phase,
-                               peak_threshold_deg=peak_threshold_deg, window=window, name=name, one_step=one_step)
+        return cls.from_tables([table], **kwargs)
 
     @classmethod
     def from_tables(
@@ -520,11 +492,23 @@ class ReferenceMotion:
         """A reference from several trials of the same walk: every trial's cycles (each kept or dropped by its
         own duration median; one mirrored step for a trial without a cycle, see :meth:`from_table`) averaged
         together. The trials must have the same coordinates. ``time``, ``positions`` and ``velocities`` are
-        the first trial's; each cycle's ``start`` / ``end`` are times of its own trial. Arguments as
-        :meth:`from_table`.
+        the first trial's; each cycle's ``start`` / ``end`` are times of its own trial.
+
+        Args:
+            tables: the recordings; each needs ``knee_angle_r`` (and ``knee_angle_l`` with ``mirror_left``).
+            knee_flexion_positive: the tables' knee sign convention (False: gait14dof22musc, flexion < 0).
+            mirror_left: also use left cycles, mirrored into right-referenced cycles.
+            center_heading: remove each cycle's mean ``pelvis_rotation`` and ``pelvis_tz``.
+            n_phase: mean-cycle samples per cycle (>= 4).
+            peak_threshold_deg: minimum swing knee-flexion peak for the event detector (deg).
+            window: event search window after each swing peak (s).
+            name: label (default: the first table's name).
+            one_step: build the cycle from one mirrored step when a trial has no complete cycle
+                (:meth:`from_table`).
 
         Raises:
-            ValueError: no trial, trials with different coordinates, or a trial without a cycle or step.
+            ValueError: no trial, trials with different coordinates, a trial without a complete gait cycle (nor,
+                with ``one_step``, a step), or one that cannot be mirrored.
         """
         if not tables:
             raise ValueError("from_tables needs at least one motion table")

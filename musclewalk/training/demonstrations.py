@@ -114,11 +114,10 @@ _FIELDS = tuple(f.name for f in dataclasses.fields(Demonstrations))
 
 def split_demonstrator(spec: str) -> tuple[str, str]:
     """``"reflex:PATH"`` -> ``("reflex", "PATH")``; another form is a ``ValueError`` naming the accepted one."""
-    kind, sep, path = spec.partition(":")
-    if not sep or kind not in DEMONSTRATORS or not path:
-        raise ValueError(f"demonstrations {spec!r}: expected one of {[k + ':PATH' for k in DEMONSTRATORS]}, "
-                         "e.g. reflex:assets/controllers/reflex_2d_1.25_v2.json")
-    return kind, path
+    from musclewalk.control.policy import split_policy_spec
+
+    return split_policy_spec(spec, tuple(DEMONSTRATORS), "demonstrations", "PATH",
+                             "reflex:assets/controllers/reflex_2d_1.25_v2.json")
 
 
 def parse_demonstrator(spec: str) -> tuple[str, Path]:

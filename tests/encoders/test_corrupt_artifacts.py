@@ -122,15 +122,19 @@ TRAIN_CASES = [c for c in CASES if c[0] in ("pca-truncated-weights", "truncated-
                                             "garbage-normalisation", "artifact-json-without-kind")]
 
 
+def _tiny_train(encoder, run):
+    """``act train`` of a few steps on ``encoder`` into ``run``."""
+    return ["act", "train", "--env", "musclewalk/Walk2D-v1", "--encoder", str(encoder), "--out", str(run),
+            "--n-envs", "1", "--n-steps", "32", "--batch-size", "32", "--total-timesteps", "32",
+            "--max-episode-steps", "20", "--no-progress-bar"]
+
+
 @pytest.mark.parametrize(("kind", "damage", "exc", "name", "expected"), [c[1:] for c in TRAIN_CASES],
                          ids=[c[0] for c in TRAIN_CASES])
 def test_act_train_refuses_a_damaged_encoder(artifacts, tmp_path, capsys, kind, damage, exc, name, expected):
     d = _damaged(artifacts, tmp_path, kind, damage)
     run = tmp_path / "run"
-    args = ["act", "train", "--env", "musclewalk/Walk2D-v1", "--encoder", str(d), "--out", str(run),
-            "--n-envs", "1", "--n-steps", "32", "--batch-size", "32", "--total-timesteps", "32",
-            "--max-episode-steps", "20", "--no-progress-bar"]
-    assert main(args) == 2
+    assert main(_tiny_train(d, run)) == 2
     err = capsys.readouterr().err
     # the run's copy of the artifact (RUN/encoder) is what is checked; the failed start leaves no run behind
     assert err.startswith("musclewalk: error: ") and name in err and expected in err, err
@@ -141,9 +145,6 @@ def test_act_train_refuses_a_damaged_encoder(artifacts, tmp_path, capsys, kind, 
 def test_act_train_names_a_malformed_artifact_json(artifacts, tmp_path, capsys):
     d = _damaged(artifacts, tmp_path, "pca", lambda p: (p / "artifact.json").write_text('{"format": 1, "kind'))
     run = tmp_path / "run"
-    args = ["act", "train", "--env", "musclewalk/Walk2D-v1", "--encoder", str(d), "--out", str(run),
-            "--n-envs", "1", "--n-steps", "32", "--batch-size", "32", "--total-timesteps", "32",
-            "--max-episode-steps", "20", "--no-progress-bar"]
-    assert main(args) == 2
+    assert main(_tiny_train(d, run)) == 2
     err = capsys.readouterr().err
     assert "artifact.json" in err and "not valid JSON" in err, err
