@@ -20,8 +20,9 @@ for the device: peak |torque| per joint
 ankle angles (deg, both sides, from heel strike) and, assisted, of the exo torques (N m); ``cycle_rmse_to_healthy_deg``
 is the sum over those 6 angles of the RMSE between the condition's mean cycle and the healthy wearer's.
 
-Writes ``OUT/exo_evaluation.json``, ``OUT/exo_evaluation.md`` and ``OUT/exo_cycles.png`` (gait cycles and exo
-torque profiles), atomically; ``OUT`` defaults to ``RUN/exo_eval_<PROFILE>``.
+Writes ``OUT/exo_evaluation.json``, ``OUT/exo_evaluation.md``, ``OUT/exo_cycles.png`` (gait cycles and exo
+torque profiles) and every episode's rollout as ``OUT/rollouts/<condition>_<i>.npz`` and ``.mot`` (the
+coordinates in degrees, to load in OpenSim), atomically; ``OUT`` defaults to ``RUN/exo_eval_<PROFILE>``.
 """
 
 from __future__ import annotations
@@ -49,6 +50,8 @@ CYCLE_JOINTS = ("hip_flexion", "knee_angle", "ankle_angle")
 N_PHASE = 101
 SPEED_BAND_M_S = (1.0, 1.4)
 EVALUATION_JSON, EVALUATION_MD, CYCLES_PNG = "exo_evaluation.json", "exo_evaluation.md", "exo_cycles.png"
+#: Every episode's rollout, ``<condition>_<i>.npz`` (radians) and ``.mot`` (degrees, for the OpenSim GUI).
+ROLLOUT_DIR = "rollouts"
 
 
 class _FixedPhase(gym.Wrapper):  # type: ignore[type-arg]
@@ -217,7 +220,7 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
     impaired_cfg = dataclasses.replace(exo_cfg.walk, impairment=profile, device=None)
     out_dir = (Path(out) if out is not None else
                Path(run_dir) / f"exo_eval_{Path(profile).stem if profile is not None else 'healthy'}")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / ROLLOUT_DIR).mkdir(parents=True, exist_ok=True)
 
     from musclewalk.evaluation.metabolics import muscle_mass
 
@@ -248,6 +251,9 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
                 assisted = cond == "impaired_assisted"
                 on_frame, store = _frames(assisted)
                 r = record_episode(env, policy, seed=seed + i, on_frame=on_frame)
+                stem = f"{cond}_{i:03d}"
+                r.save_npz(out_dir / ROLLOUT_DIR / f"{stem}.npz")
+                r.write_mot(out_dir / ROLLOUT_DIR / f"{stem}.mot", name=f"{Path(run_dir).name} {stem}")
                 tq = np.asarray(store["torque"]) if assisted else None
                 sp = np.asarray(store["speed"]) if assisted else None
                 tx = r.coordinate_names.index("pelvis_tx")

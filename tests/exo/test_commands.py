@@ -32,6 +32,12 @@ def test_exo_train_then_evaluate_tiny(tmp_path, capsys):
     assert set(peaks) == {"ankle_angle_r", "ankle_angle_l"} and all(0 <= v <= 50.0 for v in peaks.values())
     assert "exo_peak_torque_N_m" not in rep["conditions"]["impaired_unassisted"]["episode_list"][0]
     assert (out / "exo_cycles.png").stat().st_size > 1000
+    from musclewalk.evaluation.rollout import Rollout
+    from musclewalk.motion.mot import read_mot
+
+    r = Rollout.load_npz(out / "rollouts" / "impaired_assisted_000.npz")
+    assert r.n_steps == 30 and r.phase[0] == 0.25
+    assert read_mot(out / "rollouts" / "healthy_unassisted_000.mot").in_degrees
 
 
 def test_exo_evaluate_refuses_a_walking_run(tmp_path, capsys):
