@@ -198,6 +198,9 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
+    #: The per-step ``info`` terms training logs (TensorBoard ``reward_terms/<name>``, Monitor ``ep_<name>``).
+    LOGGED_TERMS: tuple[str, ...] = ("reward_imitation", "reward_goal", "reward_effort", "imitation", "goal",
+                                     "effort", "mse_pos", "mse_vel", "sim_unstable")
 
     def __init__(self, config: WalkConfig | None = None, render_mode: str | None = None, **kwargs: Any) -> None:
         if config is not None and kwargs:

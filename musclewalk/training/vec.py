@@ -28,13 +28,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from musclewalk.envs.walk import WalkEnv
 from musclewalk.training.config import TrainConfig
 from musclewalk.training.run import MONITOR_DIR, make_env
 
-#: Per-step reward terms of ``WalkEnv``'s info, logged to TensorBoard (``reward_terms/<name>``) and, as
-#: episode means, to the Monitor CSV (``ep_<name>`` columns).
-REWARD_TERMS: tuple[str, ...] = ("reward_imitation", "reward_goal", "reward_effort", "imitation", "goal", "effort",
-                                 "mse_pos", "mse_vel", "sim_unstable")
+#: Per-step reward terms of ``WalkEnv``'s info (the env publishes them), logged to TensorBoard
+#: (``reward_terms/<name>``) and, as episode means, to the Monitor CSV (``ep_<name>`` columns).
+REWARD_TERMS: tuple[str, ...] = WalkEnv.LOGGED_TERMS
 #: The Monitor CSV's extra columns.
 MONITOR_KEYWORDS: tuple[str, ...] = tuple(f"ep_{k}" for k in REWARD_TERMS)
 
