@@ -154,6 +154,17 @@ def dataclass_from_namespace(cls: type[T], ns: argparse.Namespace, base: T | Non
     return cls(**values)
 
 
+def check_finite_nonnegative(obj: object, names: tuple[str, ...]) -> None:
+    """Raise ``ValueError`` naming the first field of ``names`` on ``obj`` that is not a finite number >= 0
+    (a config's weights and scales)."""
+    import math
+
+    for f in names:
+        v = getattr(obj, f)
+        if not (math.isfinite(v) and v >= 0):
+            raise ValueError(f"{f} must be finite and >= 0, got {v!r}")
+
+
 def read_json_object(path: str | os.PathLike[str], what: str = "config file") -> dict[str, Any]:
     """A JSON file's top-level object (``what`` names the kind of file in the messages).
 

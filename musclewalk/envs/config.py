@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from musclewalk.configs import check_finite_nonnegative
 from musclewalk.model.stepping import PHYSICS
 
 #: Coordinates the imitation reward tracks (the study's): knees, hip flexion and adduction, ankles, pelvis
@@ -86,11 +87,9 @@ class WalkConfig:
             raise ValueError(f"max_tracking_rmse must be > 0 rad or None, got {self.max_tracking_rmse!r}")
         if not (self.control_dt > 0 and math.isfinite(self.control_dt)):
             raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
-        for f in ("imitation_weight", "goal_weight", "effort_weight", "position_weight", "velocity_weight",
-                  "position_scale", "velocity_scale", "goal_scale", "reset_noise_scale"):
-            v = getattr(self, f)
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{f} must be finite and >= 0, got {v!r}")
+        check_finite_nonnegative(self, ("imitation_weight", "goal_weight", "effort_weight", "position_weight",
+                                        "velocity_weight", "position_scale", "velocity_scale", "goal_scale",
+                                        "reset_noise_scale"))
         object.__setattr__(self, "imitation_coordinates", tuple(self.imitation_coordinates))
         if self.impairment is not None:
             from musclewalk.model.impairments import load_impairment

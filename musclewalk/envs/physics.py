@@ -118,6 +118,7 @@ class WalkPhysics:
         free = qadr >= 0
         dof = np.array([m.joint(n).dofadr[0] if f else 0 for n, f in zip(names, free)], dtype=np.intp)
         self.free_coordinates = tuple(n for n, f in zip(names, free) if f)
+        self._all_dofs = np.arange(m.nv, dtype=np.intp)
         ids = np.array([m.body(b).id for b in bodies], dtype=np.intp)
         self._pelvis = int(m.body("pelvis").id)
         self._pelvis_ty_qadr = int(qadr[names.index("pelvis_ty")])
@@ -200,12 +201,7 @@ class WalkPhysics:
         f = np.asarray(forces, dtype=np.float64)
         if f.shape != (self.model.nv,) or not np.all(np.isfinite(f)):
             raise ValueError(f"external forces must be finite, shape ({self.model.nv},), got shape {f.shape}")
-        if self.stepper is None:
-            self.data.qfrc_applied[:] = f
-            return
-        ext = self.stepper.external
-        self.data.qfrc_applied[:] += f - ext
-        ext[:] = f
+        self.set_external_at(self._all_dofs, f)
 
     def set_external_at(self, dofs: NDArray[np.intp], values: FloatArray) -> None:
         """:meth:`set_external` of the degrees of freedom ``dofs`` only (shape ``(k,)`` each; the others keep

@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from musclewalk.configs import check_finite_nonnegative
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
 from musclewalk.envs.walk import WalkEnv
@@ -64,11 +65,8 @@ class ExoConfig:
     def __post_init__(self) -> None:
         load_device(self.device)
         split_wearer(self.wearer)
-        for f in ("style_weight", "goal_weight", "participation_weight", "torque_weight", "symmetry_weight",
-                  "effort_weight"):
-            v = getattr(self, f)
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{f} must be finite and >= 0, got {v!r}")
+        check_finite_nonnegative(self, ("style_weight", "goal_weight", "participation_weight", "torque_weight",
+                                        "symmetry_weight", "effort_weight"))
         if self.healthy_effort is not None and not (math.isfinite(self.healthy_effort) and self.healthy_effort > 0):
             raise ValueError(f"healthy_effort must be > 0 or None, got {self.healthy_effort!r}")
         if self.walk.device != self.device:
@@ -85,13 +83,11 @@ class ExoConfig:
             raise TypeError(f"unknown ExoWalk field(s) {unknown}; valid: {sorted(own | walk_names)}")
         mine = {k: v for k, v in kwargs.items() if k in own}
         wearer = mine.get("wearer", cls.wearer)
-        split_wearer(wearer)
-        walk_kw = {**wearer_env_defaults(wearer), **WEARER_DEFAULTS,
-                   **{k: v for k, v in kwargs.items() if k in walk_names}}
+        trained = wearer_env_defaults(wearer)  # names a bad spec
+        walk_kw = {**trained, **WEARER_DEFAULTS, **{k: v for k, v in kwargs.items() if k in walk_names}}
         walk_kw["device"] = mine.get("device", cls.device)
         walk = WalkConfig.from_kwargs(**walk_kw)
         if split_wearer(wearer)[0] == "sb3":  # a trained policy walks only the model and physics it was trained on
-            trained = wearer_env_defaults(wearer)
             for f in ("model", "physics"):
                 if f in trained and getattr(walk, f) != trained[f]:
                     raise ValueError(f"wearer {wearer} was trained with {f}={trained[f]!r}; this exo task has "
@@ -255,7 +251,8 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action contains NaN or inf at {np.flatnonzero(~np.isfinite(a)).tolist()}")
         command = np.clip(a, -1.0, 1.0) * self._peak
-        self.torque = np.clip(rate_limited(self.torque, command, self._max_step), -self._peak, self._peak)
+        # between the last torque and the command, so within the limits as both are
+        self.torque = rate_limited(self.torque, command, self._max_step)
         self.walk.physics.set_external_at(self._dofs, self.torque)
         excitation = self.wearer.act(self._wearer_obs)
         obs, _, terminated, truncated, winfo = self.walk.step(excitation)

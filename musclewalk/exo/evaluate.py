@@ -204,15 +204,15 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
     starts: list[float | None] = ([None] * episodes if random_phases else
                                   [float(p) % 1.0 for p in phases] if phases is not None else
                                   [i / episodes for i in range(episodes)])
-    run = load_run(run_dir, checkpoint)
-    steps = int(round(seconds / 0.01))
-    probe = make_env(run.env_id, run.env_kwargs)
-    exo_cfg = probe.unwrapped.config
-    probe.close()
+    import musclewalk.envs as envs
     from musclewalk.exo.env import ExoConfig
 
-    if not isinstance(exo_cfg, ExoConfig):
+    run = load_run(run_dir, checkpoint)
+    if run.env_id not in envs.EXO_ENV_IDS:
         raise ValueError(f"{run_dir} was not trained on an ExoWalk env ({run.env_id})")
+    exo_cfg = ExoConfig.from_kwargs(**{**envs.EXO_ENV_IDS[run.env_id], **run.env_kwargs})
+    dt = exo_cfg.walk.control_dt
+    steps = int(round(seconds / dt))
     profile = (None if wearer == "healthy" else wearer) if wearer is not None else exo_cfg.walk.impairment
     if profile is not None:
         load_impairment(profile)  # a bad name fails before any rollout
@@ -224,11 +224,10 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
 
     from musclewalk.evaluation.metabolics import muscle_mass
 
-    anatomy = WalkEnv(healthy_cfg)
-    hp = anatomy.physics.muscle_parameters
+    healthy_walk = WalkEnv(healthy_cfg)  # the healthy condition's env, and the wearer's own anatomy
+    hp = healthy_walk.physics.muscle_parameters
     healthy_mass = muscle_mass(hp.max_isometric_force, hp.optimal_fiber_length)
-    human_mass = float(anatomy.physics.model.body_subtreemass[0])
-    anatomy.close()
+    human_mass = float(healthy_walk.physics.model.body_subtreemass[0])
     results: dict[str, Any] = {}
     cycles: dict[str, dict[str, FloatArray]] = {}
     healthy_effort = None
@@ -240,7 +239,7 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
             policy = run.predict
             healthy_effort = float(env.unwrapped.healthy_effort)
         else:
-            walk = WalkEnv(healthy_cfg if cond == "healthy_unassisted" else impaired_cfg)
+            walk = healthy_walk if cond == "healthy_unassisted" else WalkEnv(impaired_cfg)
             fixed = _FixedPhase(gym.wrappers.TimeLimit(walk, steps))
             env = _WearerDriven(fixed, make_wearer(exo_cfg.wearer))
             policy = env.controller.act
@@ -258,8 +257,7 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
                 sp = np.asarray(store["speed"]) if assisted else None
                 tx = r.coordinate_names.index("pelvis_tx")
                 metabolic = metabolic_figures(np.asarray(store["obs"]), env.unwrapped.physics, healthy_mass,
-                                              human_mass, float(r.coordinates[-1, tx] - r.coordinates[0, tx]),
-                                              float(env.unwrapped.dt))
+                                              human_mass, float(r.coordinates[-1, tx] - r.coordinates[0, tx]), dt)
                 series = _angles(r)
                 if tq is not None:
                     coords = env.unwrapped.device.coordinates
@@ -282,7 +280,7 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
         "speed_band_m_s": list(SPEED_BAND_M_S), "conditions": {},
     }
     for cond in CONDITIONS:
-        eps = [{**exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, 0.01, seconds), **met}
+        eps = [{**exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, dt, seconds), **met}
                for r, tq, sp, met in results[cond]]
         report["conditions"][cond] = {
             "summary": {**_summary(eps), "cycle_rmse_to_healthy_deg":
