@@ -63,7 +63,7 @@ def _cmd_motion_info(a: argparse.Namespace) -> int:
     from musclewalk.motion.mot import read_mot
 
     if a.file.lower().endswith(".amc"):  # ASF/AMC motion capture, retargeted to gait14dof22musc
-        from musclewalk.motion.asf_amc import amc_to_table
+        from musclewalk.motion.acclaim import amc_to_table
 
         if not a.asf:
             raise ValueError(f"{a.file}: an .amc motion needs its skeleton: --asf FILE.asf")
@@ -90,7 +90,7 @@ def _cmd_motion_convert(a: argparse.Namespace) -> int:
         print(f"wrote {a.out} ({t.n_rows} rows, gait14dof22musc's {len(t.columns) - 1} coordinates, knee flexion "
               "negative, degrees)")
         return 0
-    from musclewalk.motion.asf_amc import convert_amc
+    from musclewalk.motion.acclaim import convert_amc
 
     if not a.asf:
         raise ValueError(f"{a.file}: an .amc motion needs its skeleton: --asf FILE.asf")
@@ -139,7 +139,7 @@ def build_parser() -> argparse.ArgumentParser:
     mi = mo.add_parser("info", help="summarise an OpenSim .mot/.sto file")
     mi.add_argument("file")
     mi.set_defaults(func=_cmd_motion_info)
-    # ASF/AMC motion capture (musclewalk.motion.asf_amc)
+    # ASF/AMC motion capture (musclewalk.motion.acclaim)
     mi.add_argument("--asf", help="skeleton for an .amc FILE (retargeted to gait14dof22musc)")
     mi.add_argument("--fps", type=float, default=120.0, help="frame rate of an .amc FILE in Hz (CMU: 120)")
     mc = mo.add_parser("convert", help="convert an OpenSim .mot of another model, or retarget an ASF/AMC motion, to "

@@ -5,13 +5,14 @@
   (``python -m musclewalk.motion.convert`` regenerates ``imitation_data/``).
 * :mod:`musclewalk.motion.reference`: :class:`ReferenceMotion`, gait-cycle segmentation and a periodic mean
   cycle sampled by phase.
-* :mod:`musclewalk.motion.asf_amc`: Acclaim ASF/AMC motion capture (CMU database): reader, forward kinematics
-  and retargeting to the gait14dof22musc coordinates.
+* :mod:`musclewalk.motion.acclaim`: Acclaim ASF/AMC motion capture (CMU database): reader, forward kinematics
+  and retargeting to the gait14dof22musc coordinates (:mod:`musclewalk.motion.asf_amc`: the same names, kept
+  for compatibility).
 """
 
 from typing import Any
 
-from musclewalk.motion.asf_amc import (
+from musclewalk.motion.acclaim import (
     AcclaimFileError,
     amc_to_reference,
     amc_to_table,

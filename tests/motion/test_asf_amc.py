@@ -10,7 +10,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from musclewalk.cli import main
-from musclewalk.motion.asf_amc import (
+from musclewalk.motion.acclaim import (
     CMU_FPS,
     AcclaimFileError,
     AmcMotion,
