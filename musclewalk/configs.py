@@ -1,4 +1,4 @@
-"""Typed config dataclasses on the command line and on disk, and atomic file writes.
+"""Typed config dataclasses on the command line and on disk.
 
 One dataclass per job is the single source of its defaults and of its CLI help (cleanrl style):
 :func:`add_dataclass_arguments` exposes every field as ``--field-name``; :func:`dataclass_from_namespace`
@@ -6,87 +6,34 @@ builds the instance back; :func:`save_config` writes the resolved config next to
 
 Reading files back is checked at the boundary: :func:`read_json_object` and :func:`read_npz_arrays` turn a
 missing, truncated or malformed file into a FileNotFoundError / ValueError naming the file and what was expected.
+
+The atomic writers (:func:`atomic_write_json` and the rest) live in :mod:`musclewalk.atomic_io`; they are
+re-exported here for compatibility.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
-import glob
 import json
 import os
-import tempfile
 import types
 import typing
 import zipfile
 import zlib
-from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any, BinaryIO, TypeVar
+from typing import Any, TypeVar
+
+from musclewalk.atomic_io import (  # noqa: F401  (re-exported for compatibility; their home is atomic_io)
+    atomic_path,
+    atomic_write,
+    atomic_write_bytes,
+    atomic_write_json,
+    atomic_write_text,
+    default_mode,
+)
 
 T = TypeVar("T")
-
-
-def default_mode(path: str | os.PathLike[str], directory: bool = False) -> None:
-    """Give ``path`` the permissions a plain ``open``/``mkdir`` would (0o666 / 0o777 less the umask):
-    ``tempfile.mkstemp``/``mkdtemp`` create 0o600 / 0o700, which would leave artifacts unreadable to others."""
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(path, (0o777 if directory else 0o666) & ~mask)
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
-    """Yield a temporary file name in ``path``'s folder (hidden, ending in ``suffix``) for a writer that wants
-    a file name; on success it gets plain permissions and is renamed onto ``path``, on error it is removed. A
-    reader (or a resumed run) never sees a partial file, and a crash leaves at most a hidden temporary file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    for stale in path.parent.glob(f".{glob.escape(path.name)}.*{suffix}"):  # left by a writer killed with -9
-        stale.unlink(missing_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        default_mode(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], None]) -> Path:
-    """Call ``write(f)`` on a temporary file next to ``path``, fsync it and rename it onto ``path``
-    (:func:`atomic_path`)."""
-    with atomic_path(path) as tmp, open(tmp, "wb") as f:
-        write(f)
-        f.flush()
-        os.fsync(f.fileno())
-    return Path(path)
-
-
-def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
-    """:func:`atomic_write` of ``data``."""
-    return atomic_write(path, lambda f: f.write(data))
-
-
-def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
-    return atomic_write_bytes(path, text.encode())
-
-
-def atomic_write_json(path: str | os.PathLike[str], obj: Any) -> Path:
-    return atomic_write_text(path, json.dumps(obj, indent=2, sort_keys=False, default=_json_default) + "\n")
-
-
-def _json_default(o: Any) -> Any:
-    if dataclasses.is_dataclass(o) and not isinstance(o, type):
-        return dataclasses.asdict(o)
-    if isinstance(o, Path):
-        return str(o)
-    if hasattr(o, "tolist"):
-        return o.tolist()
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def _field_type(cls: type, f: dataclasses.Field[Any]) -> Any:

@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 
 from musclewalk import __version__
-from musclewalk.configs import atomic_write_json, atomic_write_text
+from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.model.assets import ASSETS_DIR, MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.mjcf_build import build_xml
@@ -143,7 +143,7 @@ def _phase1(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     from musclewalk.datasets.collect import CollectConfig, collect
     from musclewalk.datasets.fit import fit_encoder
     from musclewalk.datasets.preprocess import PreprocessConfig
-    from musclewalk.encoders.report import ReportConfig, reconstruction_row, write_report
+    from musclewalk.datasets.report import ReportConfig, reconstruction_row, write_report
 
     t0 = time.perf_counter()
     data = out / "dataset"

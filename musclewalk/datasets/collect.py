@@ -36,7 +36,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes, atomic_write_json, read_json_object, read_npz_arrays
+from musclewalk.atomic_io import atomic_write_bytes, atomic_write_json
+from musclewalk.configs import read_json_object, read_npz_arrays
 
 DATASET_FILE = "dataset.json"
 SHARD_DIR = "shards"
@@ -205,9 +206,9 @@ def _check_resume(meta: dict[str, Any], path: Path, cfg: CollectConfig, layout: 
         if k in old and old[k] != v:
             raise ValueError(f"{path}: config field {k!r} is {old[k]!r} in the existing dataset, this run has {v!r}; "
                              f"use the same settings to resume, or another --out")
-    from musclewalk.encoders.base import canonical_layout, first_layout_difference
+    from musclewalk.envs.layout import layout_difference
 
-    diff = first_layout_difference(canonical_layout(meta.get("layout", [])), canonical_layout(layout))
+    diff = layout_difference(meta.get("layout", []), layout)
     if diff is not None:
         raise ValueError(f"{path}: field 'layout' differs from the env's observation layout: {diff}")
 

@@ -2,7 +2,7 @@
 
 The option sets come from the config dataclasses (:class:`~musclewalk.datasets.collect.CollectConfig`,
 :class:`~musclewalk.datasets.preprocess.PreprocessConfig`, the encoders' ``AEConfig`` / ``VAEConfig`` /
-``PCAConfig``, :class:`~musclewalk.encoders.report.ReportConfig`); heavy packages (torch, gymnasium, SB3) are
+``PCAConfig``, :class:`~musclewalk.datasets.report.ReportConfig`); heavy packages (torch, gymnasium, SB3) are
 imported inside the handlers only.
 """
 
@@ -58,7 +58,7 @@ def _cmd_fit(a: argparse.Namespace) -> int:
 
 def _cmd_report(a: argparse.Namespace) -> int:
     from musclewalk.configs import dataclass_from_namespace
-    from musclewalk.encoders.report import ReportConfig, write_report
+    from musclewalk.datasets.report import ReportConfig, write_report
 
     cfg = dataclass_from_namespace(ReportConfig, a)
     paths = write_report(a.artifacts, a.out, a.data, cfg)
@@ -72,7 +72,7 @@ def add_see_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[t
     from musclewalk.configs import add_dataclass_arguments
     from musclewalk.datasets.collect import CollectConfig
     from musclewalk.datasets.preprocess import PreprocessConfig
-    from musclewalk.encoders.report import ReportConfig
+    from musclewalk.datasets.report import ReportConfig
 
     c = sub.add_parser("collect", help="roll out a policy in a walking env and store its observations (resumable)")
     c.add_argument("--out", required=True, help="dataset directory (a re-run with the same options resumes)")

@@ -18,26 +18,26 @@ place, so an interrupted save or training run never leaves a half-written artifa
     dir/normalisation.npz    mean (I,), std (I,) float32, raw units; floor; constant (I,) bool
     dir/weights.pt | pca.joblib
 
-``Encoder.load(dir, expected_layout=..., expected_input_dim=...)`` raises :class:`EncoderMismatchError` when
-the artifact was fitted on another observation layout or size. Layout blocks are compared on name, start, stop
-and units, and on per-element ``labels`` when both layouts carry them (the env's ``ObservationLayout`` does).
-Every file is checked where it is read: a missing one is a FileNotFoundError, a truncated, garbled or
-inconsistent one (bad JSON, a field of the wrong type, arrays of the wrong shape, weights that do not fit the
-recorded config) a ValueError; both name the file and what was expected (:func:`read_artifact_meta`,
-:meth:`Standardiser.load`).
+Loading. ``load_encoder(dir, expected_layout=..., expected_input_dim=...)`` (:mod:`musclewalk.encoders.registry`,
+which knows the kinds and dispatches on artifact.json's ``kind``; :meth:`Encoder.from_artifact` is the part
+common to all kinds) raises :class:`EncoderMismatchError` when the artifact was fitted on another observation
+layout or size. Layout blocks are compared on name, start, stop and units, and on per-element ``labels`` when
+both layouts carry them (the env's ``ObservationLayout`` does; the comparison is
+:func:`musclewalk.envs.layout.check_compatible`). Every file is checked where it is read: a missing one is a
+FileNotFoundError, a truncated, garbled or inconsistent one (bad JSON, a field of the wrong type, arrays of the
+wrong shape, weights that do not fit the recorded config) a ValueError; both name the file and what was expected
+(:func:`read_artifact_meta`, :meth:`Standardiser.load`).
 """
 
 from __future__ import annotations
 
 import abc
 import datetime as _dt
-import glob
 import json
 import logging
 import os
-import shutil
-import tempfile
-from collections.abc import Callable, Mapping
+import warnings
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
@@ -46,10 +46,19 @@ import numpy as np
 import torch
 from torch import nn
 
-from musclewalk.configs import default_mode, read_json_object, read_npz_arrays
+from musclewalk.atomic_io import atomic_write_dir
+from musclewalk.configs import read_json_object, read_npz_arrays
 from musclewalk.encoders.config import EncoderConfig, config_from_dict, config_to_dict
 from musclewalk.encoders.metrics import ReconstructionStats, per_sample_mse
 from musclewalk.encoders.nets import Standardise, freeze
+from musclewalk.envs.layout import (
+    LayoutDicts,
+    LayoutLike,
+    LayoutMismatchError,
+    canonical_layout,
+    check_compatible,
+    layout_size,
+)
 
 logger = logging.getLogger(__name__)
 
@@ -58,112 +67,14 @@ NORMALISATION_FILE = "normalisation.npz"
 ARTIFACT_FORMAT = 1
 _CHUNK = 65536
 
-Block = dict[str, Any]
-"""One observation block: ``{"name": str, "start": int, "stop": int, "units": str}`` (``stop`` exclusive),
-optionally ``"labels": [str, ...]`` (one per element)."""
-_BLOCK_KEYS = ("name", "start", "stop", "units")
-Layout = list[Block]
-LayoutLike = Any
-"""What layout arguments accept: a list of block dicts (or block objects), or an object with ``to_list()``."""
 EpochCallback = Callable[[int, dict[str, float]], "bool | None"]
 """``callback(epoch, logs)`` after each epoch (0-based); returning True stops training early."""
 
 E = TypeVar("E", bound="Encoder")
 
 
-class EncoderMismatchError(ValueError):
+class EncoderMismatchError(LayoutMismatchError):
     """An encoder artifact does not match the observations it is asked to encode (layout or size)."""
-
-
-# ----------------------------------------------------------------------------------------------- layouts
-
-
-def _block_dict(i: int, b: Any) -> Block:
-    get = b.__getitem__ if isinstance(b, Mapping) else lambda k: getattr(b, k)
-    try:
-        blk: Block = {"name": str(get("name")), "start": int(get("start")), "stop": int(get("stop"))}
-        blk["units"] = str(get("units"))
-    except (KeyError, AttributeError, TypeError, ValueError) as exc:
-        raise ValueError(f"layout block {i} ({b!r}) needs keys name, start, stop, units") from exc
-    if not 0 <= blk["start"] < blk["stop"]:
-        raise ValueError(f"layout block {i} {blk} needs 0 <= start < stop")
-    labels = b.get("labels") if isinstance(b, Mapping) else getattr(b, "labels", None)
-    if labels is not None:
-        blk["labels"] = [str(x) for x in labels]
-    return blk
-
-
-def canonical_layout(layout: Any) -> Layout:
-    """Plain, JSON-ready copy of an observation layout.
-
-    Accepts a sequence of blocks -- mappings or objects with attributes ``name``, ``start``, ``stop``, ``units``
-    and optionally ``labels`` (per-element names) -- or an object with ``to_list()`` (e.g. the env's
-    ``ObservationLayout``). Returns ``[{"name", "start", "stop", "units"[, "labels"]}, ...]``.
-    """
-    if hasattr(layout, "to_list"):
-        layout = layout.to_list()
-    return [_block_dict(i, b) for i, b in enumerate(layout)]
-
-
-def layout_size(layout: Any) -> int:
-    """Observation size a layout describes: the largest ``stop`` (0 for an empty layout)."""
-    return max((b["stop"] for b in canonical_layout(layout)), default=0)
-
-
-def _summary(b: Block | None) -> str:
-    if b is None:
-        return "<no block>"
-    return str({k: b[k] for k in _BLOCK_KEYS})
-
-
-def first_layout_difference(artifact: Layout, expected: Layout) -> str | None:
-    """Human-readable description of the first block where two canonical layouts differ, or None.
-
-    Blocks are compared on name, start, stop and units, and on their element labels when both carry labels.
-    """
-    for i in range(max(len(artifact), len(expected))):
-        a = artifact[i] if i < len(artifact) else None
-        e = expected[i] if i < len(expected) else None
-        detail = ""
-        if a is not None and e is not None and all(a[k] == e[k] for k in _BLOCK_KEYS):
-            la, le = a.get("labels"), e.get("labels")
-            if la is None or le is None or la == le:
-                continue
-            k = next((j for j, (x, y) in enumerate(zip(la, le)) if x != y), min(len(la), len(le)))
-            detail = (
-                f"; element labels differ at {k}: artifact {la[k] if k < len(la) else '<none>'!r}, "
-                f"expected {le[k] if k < len(le) else '<none>'!r}"
-            )
-        return (
-            f"block {i}: artifact has {_summary(a)}, expected {_summary(e)}{detail} "
-            f"(artifact {len(artifact)} blocks / {layout_size(artifact)} dims, "
-            f"expected {len(expected)} blocks / {layout_size(expected)} dims)"
-        )
-    return None
-
-
-def check_compatible(
-    where: str,
-    layout: Layout | None,
-    input_dim: int,
-    expected_layout: Any = None,
-    expected_input_dim: int | None = None,
-) -> None:
-    """Raise :class:`EncoderMismatchError` if an artifact (``layout``, ``input_dim``) does not match."""
-    if expected_input_dim is not None and int(expected_input_dim) != input_dim:
-        raise EncoderMismatchError(
-            f"encoder {where} takes {input_dim}-dim observations, expected {int(expected_input_dim)}-dim"
-        )
-    if expected_layout is not None:
-        exp = canonical_layout(expected_layout)
-        if layout is None:
-            raise EncoderMismatchError(
-                f"encoder {where} records no observation layout, expected {len(exp)} blocks / "
-                f"{layout_size(exp)} dims starting {exp[0] if exp else '<no block>'}"
-            )
-        diff = first_layout_difference(layout, exp)
-        if diff is not None:
-            raise EncoderMismatchError(f"encoder {where} was fitted on a different observation layout: {diff}")
 
 
 # ------------------------------------------------------------------------------------------ normalisation
@@ -272,53 +183,8 @@ def _run(net: nn.Module, arr: np.ndarray) -> np.ndarray:
         return np.concatenate([net(torch.from_numpy(arr[s : s + _CHUNK])).numpy() for s in range(0, len(arr), _CHUNK)])
 
 
-def _recover_interrupted(path: Path) -> None:
-    """Clean up after an :func:`atomic_write_dir` of ``path`` killed with -9: its hidden ``.<name>.tmp-*``
-    folders are removed, and an old artifact moved aside (``.<name>.old-*/artifact``) is put back if ``path``
-    is missing (killed between the two renames), else removed."""
-    if not path.parent.is_dir():
-        return
-    name = glob.escape(path.name)
-    for tmp in path.parent.glob(f".{name}.tmp-*"):
-        shutil.rmtree(tmp, ignore_errors=True)
-    for old in path.parent.glob(f".{name}.old-*"):
-        if not path.exists() and (old / "artifact").is_dir():
-            os.replace(old / "artifact", path)
-        shutil.rmtree(old, ignore_errors=True)
-
-
-def atomic_write_dir(path: Path, write: Callable[[Path], None]) -> Path:
-    """Create directory ``path`` by calling ``write(tmp)`` on a hidden sibling, then renaming it into place.
-
-    An existing ``path`` is replaced only if it is empty or an encoder artifact (holds artifact.json); it is
-    moved aside first and deleted after the new one is in place. If anything fails or is interrupted, the
-    temporary directory is removed and ``path`` is left as it was (or, in the instant between the two renames,
-    the old artifact survives as ``.<name>.old-*`` next to it).
-    """
-    path = Path(path)
-    _recover_interrupted(path)
-    if path.exists():
-        if not path.is_dir() or (any(path.iterdir()) and not (path / ARTIFACT_FILE).is_file()):
-            raise FileExistsError(f"{path} exists and is not an encoder artifact; refusing to replace it")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.tmp-", dir=path.parent))
-    try:
-        write(tmp)
-        default_mode(tmp, directory=True)
-        for f in tmp.iterdir():
-            with open(f, "rb") as fh:
-                os.fsync(fh.fileno())
-        if path.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{path.name}.old-", dir=path.parent))
-            os.replace(path, old / "artifact")
-            os.replace(tmp, path)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, path)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return path
+def _is_encoder_artifact(path: Path) -> bool:
+    return (path / ARTIFACT_FILE).is_file()
 
 
 def _package_version() -> str | None:
@@ -330,10 +196,11 @@ def _package_version() -> str | None:
 # ----------------------------------------------------------------------------------------------- artifact
 
 
-def read_artifact_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
+def read_artifact_meta(directory: str | os.PathLike[str], kinds: Collection[str] | None = None) -> dict[str, Any]:
     """``artifact.json`` of the encoder artifact at ``directory``, checked field by field.
 
-    It must be a JSON object of format :data:`ARTIFACT_FORMAT` with a known ``kind``, a positive integer
+    It must be a JSON object of format :data:`ARTIFACT_FORMAT` with a ``kind`` (one of ``kinds``, e.g.
+    :data:`musclewalk.encoders.registry.ENCODER_KINDS`; None: any non-empty string), a positive integer
     ``input_dim``, a ``config`` object, and, where present, an integer ``latent_dim``, a list ``layout`` and
     objects ``metrics``, ``history`` and ``files``.
 
@@ -342,8 +209,6 @@ def read_artifact_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
         ValueError: artifact.json is truncated, not JSON, or a field is missing or of the wrong type; the message
             names the file and the field.
     """
-    from musclewalk.encoders.registry import ENCODER_KINDS
-
     directory = Path(directory)
     path = directory / ARTIFACT_FILE
     if not path.is_file():
@@ -352,8 +217,11 @@ def read_artifact_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
     meta = read_json_object(path, "encoder artifact file")
     if meta.get("format") != ARTIFACT_FORMAT:
         raise ValueError(f"{path}: unsupported artifact format {meta.get('format')!r}, expected {ARTIFACT_FORMAT}")
-    if meta.get("kind") not in ENCODER_KINDS:
-        raise ValueError(f"{path}: field 'kind' is {meta.get('kind')!r}, expected one of {sorted(ENCODER_KINDS)}")
+    kind = meta.get("kind")
+    if kinds is not None and kind not in kinds:
+        raise ValueError(f"{path}: field 'kind' is {kind!r}, expected one of {sorted(kinds)}")
+    if not isinstance(kind, str) or not kind:
+        raise ValueError(f"{path}: field 'kind' is {kind!r}, expected an encoder kind (a string)")
     for key in ("input_dim", "latent_dim"):
         v = meta.get(key)
         if (key == "input_dim" or v is not None) and (not isinstance(v, int) or isinstance(v, bool) or v < 1):
@@ -398,7 +266,7 @@ class Encoder(abc.ABC):
         if type(config) is not self.config_class:
             raise TypeError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
         self.config = config
-        self.layout: Layout | None = None if layout is None else canonical_layout(layout)
+        self.layout: LayoutDicts | None = None if layout is None else canonical_layout(layout)
         self.env_id = env_id
         self.standardiser: Standardiser | None = None
         self.history: dict[str, list[float]] = {}
@@ -589,42 +457,44 @@ class Encoder(abc.ABC):
             st.save(tmp / NORMALISATION_FILE)
             (tmp / ARTIFACT_FILE).write_text(json.dumps(meta, indent=1) + "\n")
 
-        return atomic_write_dir(Path(directory), write)
+        return atomic_write_dir(Path(directory), write, replaceable=_is_encoder_artifact, what="an encoder artifact")
 
     @classmethod
-    def load(
-        cls,
+    def from_artifact(
+        cls: type[E],
         directory: str | os.PathLike[str],
+        meta: Mapping[str, Any],
         expected_layout: LayoutLike | None = None,
         expected_input_dim: int | None = None,
-    ) -> Encoder:
-        """Load an artifact written by :meth:`save`.
+    ) -> E:
+        """An encoder of this class from the artifact at ``directory`` whose checked artifact.json is ``meta``
+        (:func:`read_artifact_meta`; its ``kind`` must be this class's): the half of loading common to all kinds,
+        the other half (reading artifact.json, choosing the class) being
+        :func:`musclewalk.encoders.registry.load_encoder`'s, which most callers want instead.
 
-        Called on ``Encoder`` it returns whichever kind the artifact holds; on a subclass, the artifact must be
-        of that kind. Raises :class:`EncoderMismatchError` if ``expected_layout`` (list of blocks) or
-        ``expected_input_dim`` do not match what the encoder was fitted on, before any weights are read.
-        A missing file is a FileNotFoundError, a damaged or inconsistent one (artifact.json, normalisation.npz or
-        the weights; see :func:`read_artifact_meta`, :meth:`Standardiser.load`) a ValueError naming it.
+        Raises :class:`EncoderMismatchError` if ``expected_layout`` (list of blocks) or ``expected_input_dim`` do
+        not match what the encoder was fitted on, before any weights are read. A missing file is a
+        FileNotFoundError, a damaged or inconsistent one (artifact.json, normalisation.npz or the weights; see
+        :meth:`Standardiser.load`) a ValueError naming it.
         Note: PCA weights are a joblib pickle; load only artifacts you trust.
         """
-        from musclewalk.encoders.registry import encoder_class
-
         directory = Path(directory)
-        meta = read_artifact_meta(directory)
         meta_path = directory / ARTIFACT_FILE
-        target = encoder_class(meta["kind"])
-        if cls is not Encoder and not issubclass(target, cls):
-            raise TypeError(f"{directory} holds a {meta['kind']!r} encoder, not {cls.kind!r}")
+        if meta.get("kind") != cls.kind:
+            raise TypeError(f"{directory} holds a {meta.get('kind')!r} encoder, not {cls.kind!r}")
         try:
             layout = None if meta.get("layout") is None else canonical_layout(meta["layout"])
         except ValueError as exc:
             raise ValueError(f"{meta_path}: field 'layout' is not an observation layout: {exc}") from exc
         input_dim = int(meta["input_dim"])
-        check_compatible(f"at {directory}", layout, input_dim, expected_layout, expected_input_dim)
         try:
-            config = config_from_dict(target.config_class, meta["config"])
+            check_compatible(f"encoder at {directory}", layout, input_dim, expected_layout, expected_input_dim)
+        except LayoutMismatchError as exc:
+            raise EncoderMismatchError(str(exc)) from None
+        try:
+            config = config_from_dict(cls.config_class, meta["config"])
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"{meta_path}: field 'config' is not a valid {target.config_class.__name__}: "
+            raise ValueError(f"{meta_path}: field 'config' is not a valid {cls.config_class.__name__}: "
                              f"{exc}") from exc
         if meta.get("latent_dim") is not None and int(meta["latent_dim"]) != int(config.latent_dim):
             raise ValueError(f"{meta_path}: field 'latent_dim' is {meta['latent_dim']}, but field 'config' has "
@@ -633,16 +503,16 @@ class Encoder(abc.ABC):
             raise ValueError(f"{meta_path}: field 'layout' covers {layout_size(layout)} dims, field 'input_dim' is "
                              f"{input_dim}")
         files = meta.get("files") or {}
-        for key, name in (("weights", target.weights_file), ("normalisation", NORMALISATION_FILE)):
+        for key, name in (("weights", cls.weights_file), ("normalisation", NORMALISATION_FILE)):
             if files.get(key, name) != name:
                 raise ValueError(f"{meta_path}: field 'files.{key}' is {files[key]!r}, a {meta['kind']!r} artifact "
                                  f"stores it in {name!r}")
-        enc = target(config, layout=layout, env_id=meta.get("env_id"))
+        enc = cls(config, layout=layout, env_id=meta.get("env_id"))
         st = Standardiser.load(directory / NORMALISATION_FILE, size=input_dim)
         enc.standardiser, enc._input_dim = st, input_dim
         enc.history = meta.get("history") or {}
         enc.metrics = meta.get("metrics") or {}
-        weights = directory / target.weights_file
+        weights = directory / cls.weights_file
         if not weights.is_file():
             raise FileNotFoundError(f"encoder weights file {weights} is missing ({meta['kind']!r} artifact at "
                                     f"{directory})")
@@ -650,10 +520,45 @@ class Encoder(abc.ABC):
             enc._load_weights(directory)
         except Exception as exc:  # torch.load / joblib.load of a damaged file raise whatever their unpickler meets
             raise ValueError(f"{weights}: not a valid weights file of this {meta['kind']!r} artifact (expected "
-                             f"{target.weights_format} for a {input_dim} -> {enc.latent_dim} encoder): "
+                             f"{cls.weights_format} for a {input_dim} -> {enc.latent_dim} encoder): "
                              f"{type(exc).__name__}: {exc}") from exc
         return enc
+
+    @classmethod
+    def load(
+        cls,
+        directory: str | os.PathLike[str],
+        expected_layout: LayoutLike | None = None,
+        expected_input_dim: int | None = None,
+    ) -> Encoder:
+        """Deprecated: use :func:`musclewalk.encoders.load_encoder` (``kind=`` to require a kind).
+
+        Kept as a thin alias: called on ``Encoder`` it returns whichever kind the artifact holds; on a subclass,
+        the artifact must be of that kind (or of a subclass's), else a TypeError. The kinds it knows are the
+        encoder classes defined (importing :mod:`musclewalk.encoders` defines them all), so this module does not
+        depend on the registry.
+        """
+        warnings.warn("Encoder.load is deprecated; use musclewalk.encoders.load_encoder", DeprecationWarning,
+                      stacklevel=2)
+        directory = Path(directory)
+        meta = read_artifact_meta(directory, _defined_kinds(Encoder))
+        target = _defined_kinds(cls).get(meta["kind"])
+        if target is None:
+            raise TypeError(f"{directory} holds a {meta['kind']!r} encoder, not {cls.kind!r}")
+        return target.from_artifact(directory, meta, expected_layout, expected_input_dim)
 
     def __repr__(self) -> str:
         size = f"{self._input_dim}->{self.latent_dim}" if self.is_fitted else f"?->{self.latent_dim}, unfitted"
         return f"{type(self).__name__}({size}, env_id={self.env_id!r})"
+
+
+def _defined_kinds(cls: type[Encoder]) -> dict[str, type[Encoder]]:
+    """``kind -> class`` of ``cls`` and its subclasses defined so far that are not abstract."""
+    out: dict[str, type[Encoder]] = {}
+    todo = [cls]
+    while todo:
+        c = todo.pop()
+        if not getattr(c, "__abstractmethods__", None) and isinstance(getattr(c, "kind", None), str):
+            out.setdefault(c.kind, c)
+        todo.extend(c.__subclasses__())
+    return out

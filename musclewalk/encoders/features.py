@@ -22,8 +22,9 @@ import gymnasium as gym
 import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-from musclewalk.encoders.base import EncoderMismatchError, LayoutLike
+from musclewalk.encoders.base import EncoderMismatchError
 from musclewalk.encoders.registry import load_encoder
+from musclewalk.envs.layout import LayoutLike
 
 
 class FrozenEncoderExtractor(BaseFeaturesExtractor):

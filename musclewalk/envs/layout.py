@@ -5,12 +5,19 @@ one label per element (``"femur_r.x"``, ``"soleus_l"``, ``"knee_angle_r"``). Cod
 uses the layout (``obs[layout["joint_pos"].slice]`` or ``layout.index("joint_pos", "knee_angle_r")``), never
 bare indices. The layout is serialisable (:meth:`ObservationLayout.to_list`) so encoders and datasets can store
 the layout they were made with and refuse another one.
+
+The stored (dict) form and its checks live here too: :func:`canonical_layout` turns any layout (an
+``ObservationLayout``, its ``to_list()``, or a list of block dicts or block objects) into plain
+``[{"name", "start", "stop", "units"[, "labels"]}, ...]``; :func:`first_layout_difference` describes where two
+such layouts differ, and :func:`check_compatible` raises :class:`LayoutMismatchError` when an artifact's
+recorded layout or size is not the expected one.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 #: The 13 bodies of the observation, in osim-rl order.
 BODIES: tuple[str, ...] = ("pelvis", "femur_r", "tibia_r", "talus_r", "calcn_r", "toes_r",
@@ -162,3 +169,115 @@ def with_phase(layout: ObservationLayout) -> ObservationLayout:
 
 def _per_body(bodies: Sequence[str]) -> tuple[str, ...]:
     return tuple(f"{b}.{a}" for b in bodies for a in _XYZ)
+
+
+# ------------------------------------------------------------------------------------ the stored (dict) form
+
+BlockDict = dict[str, Any]
+"""One block in the stored form: ``{"name": str, "start": int, "stop": int, "units": str}`` (``stop`` exclusive),
+optionally ``"labels": [str, ...]`` (one per element)."""
+LayoutDicts = list[BlockDict]
+"""A layout in the stored form (what :func:`canonical_layout` returns, JSON-ready)."""
+LayoutLike = Any
+"""What layout arguments accept: a list of block dicts (or block objects), or an object with ``to_list()``."""
+_BLOCK_KEYS = ("name", "start", "stop", "units")
+
+
+class LayoutMismatchError(ValueError):
+    """An artifact made on one observation layout (or size) is used with observations of another."""
+
+
+def _block_dict(i: int, b: Any) -> BlockDict:
+    get = b.__getitem__ if isinstance(b, Mapping) else lambda k: getattr(b, k)
+    try:
+        blk: BlockDict = {"name": str(get("name")), "start": int(get("start")), "stop": int(get("stop"))}
+        blk["units"] = str(get("units"))
+    except (KeyError, AttributeError, TypeError, ValueError) as exc:
+        raise ValueError(f"layout block {i} ({b!r}) needs keys name, start, stop, units") from exc
+    if not 0 <= blk["start"] < blk["stop"]:
+        raise ValueError(f"layout block {i} {blk} needs 0 <= start < stop")
+    labels = b.get("labels") if isinstance(b, Mapping) else getattr(b, "labels", None)
+    if labels is not None:
+        blk["labels"] = [str(x) for x in labels]
+    return blk
+
+
+def canonical_layout(layout: LayoutLike) -> LayoutDicts:
+    """Plain, JSON-ready copy of an observation layout.
+
+    Accepts a sequence of blocks -- mappings or objects with attributes ``name``, ``start``, ``stop``, ``units``
+    and optionally ``labels`` (per-element names) -- or an object with ``to_list()`` (e.g.
+    :class:`ObservationLayout`). Returns ``[{"name", "start", "stop", "units"[, "labels"]}, ...]``; a block
+    without those keys, or with ``start >= stop`` or a negative ``start``, is a ValueError naming it.
+    """
+    if hasattr(layout, "to_list"):
+        layout = layout.to_list()
+    return [_block_dict(i, b) for i, b in enumerate(layout)]
+
+
+def layout_size(layout: LayoutLike) -> int:
+    """Observation size a layout describes: the largest ``stop`` (0 for an empty layout)."""
+    return max((b["stop"] for b in canonical_layout(layout)), default=0)
+
+
+def _summary(b: BlockDict | None) -> str:
+    if b is None:
+        return "<no block>"
+    return str({k: b[k] for k in _BLOCK_KEYS})
+
+
+def first_layout_difference(artifact: LayoutDicts, expected: LayoutDicts) -> str | None:
+    """Human-readable description of the first block where two canonical layouts differ, or None.
+
+    Blocks are compared on name, start, stop and units, and on their element labels when both carry labels.
+    """
+    for i in range(max(len(artifact), len(expected))):
+        a = artifact[i] if i < len(artifact) else None
+        e = expected[i] if i < len(expected) else None
+        detail = ""
+        if a is not None and e is not None and all(a[k] == e[k] for k in _BLOCK_KEYS):
+            la, le = a.get("labels"), e.get("labels")
+            if la is None or le is None or la == le:
+                continue
+            k = next((j for j, (x, y) in enumerate(zip(la, le)) if x != y), min(len(la), len(le)))
+            detail = (
+                f"; element labels differ at {k}: artifact {la[k] if k < len(la) else '<none>'!r}, "
+                f"expected {le[k] if k < len(le) else '<none>'!r}"
+            )
+        return (
+            f"block {i}: artifact has {_summary(a)}, expected {_summary(e)}{detail} "
+            f"(artifact {len(artifact)} blocks / {layout_size(artifact)} dims, "
+            f"expected {len(expected)} blocks / {layout_size(expected)} dims)"
+        )
+    return None
+
+
+def layout_difference(recorded: LayoutLike, expected: LayoutLike) -> str | None:
+    """:func:`first_layout_difference` of two layouts in any form (:func:`canonical_layout` of each first)."""
+    return first_layout_difference(canonical_layout(recorded), canonical_layout(expected))
+
+
+def check_compatible(
+    subject: str,
+    layout: LayoutDicts | None,
+    input_dim: int,
+    expected_layout: LayoutLike = None,
+    expected_input_dim: int | None = None,
+) -> None:
+    """Raise :class:`LayoutMismatchError` if an artifact (its recorded canonical ``layout``, or None if it records
+    none, and its observation size ``input_dim``) does not fit ``expected_layout`` / ``expected_input_dim``
+    (either None: not checked). ``subject`` names the artifact in the message (``"encoder at runs/ae66"``)."""
+    if expected_input_dim is not None and int(expected_input_dim) != input_dim:
+        raise LayoutMismatchError(
+            f"{subject} takes {input_dim}-dim observations, expected {int(expected_input_dim)}-dim"
+        )
+    if expected_layout is not None:
+        exp = canonical_layout(expected_layout)
+        if layout is None:
+            raise LayoutMismatchError(
+                f"{subject} records no observation layout, expected {len(exp)} blocks / "
+                f"{layout_size(exp)} dims starting {exp[0] if exp else '<no block>'}"
+            )
+        diff = first_layout_difference(layout, exp)
+        if diff is not None:
+            raise LayoutMismatchError(f"{subject} was fitted on a different observation layout: {diff}")

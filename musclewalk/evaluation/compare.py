@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes, atomic_write_text
+from musclewalk.atomic_io import atomic_write_bytes, atomic_write_text
 from musclewalk.evaluation.evaluate import EVALUATION_FILE, evaluate_run, load_evaluation, load_rollouts
 from musclewalk.evaluation.metrics import (
     REFERENCE_STANCE_FRACTION,

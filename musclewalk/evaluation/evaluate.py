@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from musclewalk.configs import atomic_write_json, atomic_write_text
+from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.evaluation.metrics import (
     DISPLACEMENTS,
     TABLE_MUSCLES,
@@ -28,6 +28,7 @@ from musclewalk.evaluation.metrics import (
     cumulative_rmse_deg,
     heel_strikes_from_grf,
     mean_bilateral,
+    nanmean,
     per_dof_rmse,
     stance_fraction,
     step_symmetry_index,
@@ -124,15 +125,8 @@ def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
         "stance_fraction_r": stance_fraction(r.time, r.vertical_grf("r"), strikes["r"], grf_threshold),
         "stance_fraction_l": stance_fraction(r.time, r.vertical_grf("l"), strikes["l"], grf_threshold),
         "step_symmetry_index": step_symmetry_index(strikes["r"], strikes["l"]),
-        "reward_terms_per_step": {k: _nanmean(v) for k, v in r.rewards.items()},
+        "reward_terms_per_step": {k: nanmean(v) for k, v in r.rewards.items()},
     }
-
-
-def _nanmean(values: Sequence[float]) -> float:
-    """Mean of the finite values (NaN if there are none)."""
-    v = np.asarray(values, dtype=np.float64)
-    v = v[np.isfinite(v)]
-    return float(v.mean()) if v.size else float("nan")
 
 
 def _mean_dict(ds: Sequence[dict[str, float]]) -> dict[str, float]:
@@ -158,9 +152,9 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "reward_terms_per_step": _mean_dict([e["reward_terms_per_step"] for e in episodes]),
         "heel_strikes_r": [len(e["heel_strikes_r"]) for e in episodes],
         "heel_strikes_l": [len(e["heel_strikes_l"]) for e in episodes],
-        **{k: _nanmean([e[k] for e in episodes]) for k in ("stance_fraction_r", "stance_fraction_l",
+        **{k: nanmean([e[k] for e in episodes]) for k in ("stance_fraction_r", "stance_fraction_l",
                                                              "step_symmetry_index")},
-        "mean_speed_m_s": _nanmean([e["speed_m_s"] for e in episodes]),
+        "mean_speed_m_s": nanmean([e["speed_m_s"] for e in episodes]),
         "walking_10s": int(sum(e["walks_10s"] for e in episodes)),
         "walking_episodes": int(sum(len(e["heel_strikes_r"]) >= 2 or len(e["heel_strikes_l"]) >= 2
                                     for e in episodes)),
@@ -195,7 +189,7 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
     finally:
         env.close()
     result: dict[str, Any] = {
-        "run_dir": _portable(Path(run_dir)), "label": label, "model_path": _portable(Path(run.model_path)),
+        "run_dir": portable_path(run_dir), "label": label, "model_path": portable_path(run.model_path),
         "env_id": run.env_id, "env_kwargs": run.env_kwargs, "max_episode_steps": run.config.get("max_episode_steps"),
         "seed": seed, "control_dt_s": dt,
         "deterministic": True, "grf_threshold_N": grf_threshold, "table_muscles": list(TABLE_MUSCLES),
@@ -207,9 +201,11 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
     return path
 
 
-def _portable(path: Path) -> str:
-    """``path`` relative to the working directory where it lies below it, else as given: evaluations committed
-    to a repository hold no machine-specific absolute paths."""
+def portable_path(path: str | os.PathLike[str]) -> str:
+    """``path`` as written into an evaluation file: relative to the working directory where it lies below it
+    (symbolic links resolved), else as given. Evaluations committed to a repository then hold no
+    machine-specific absolute paths; a path outside the working directory is kept as it was passed."""
+    path = Path(path)
     try:
         return str(path.resolve().relative_to(Path.cwd().resolve()))
     except ValueError:

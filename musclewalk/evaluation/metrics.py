@@ -38,6 +38,17 @@ TRANSLATIONS: frozenset[str] = frozenset({"pelvis_tx", "pelvis_ty", "pelvis_tz"}
 DISPLACEMENTS: frozenset[str] = frozenset({"pelvis_tx", "pelvis_tz"})
 
 
+def nanmean(values: ArrayLike) -> float:
+    """Mean of the finite entries of ``values`` (NaN and +/-inf left out); NaN if there are none.
+
+    For per-episode figures that are undefined in some episodes (a stance fraction without two heel strikes, a
+    reward term an env did not report): the mean over the episodes where they are defined.
+    """
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    return float(v.mean()) if v.size else float("nan")
+
+
 def rmse(a: ArrayLike, b: ArrayLike, axis: int = 0) -> FloatArray:
     """Root-mean-square difference along ``axis``: ``sqrt(mean((a - b)^2, axis))``; any units (those of a)."""
     d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from musclewalk.configs import atomic_path
+from musclewalk.atomic_io import atomic_path
 from musclewalk.model.render import RenderingUnavailable, rendering_unavailable
 
 

@@ -19,13 +19,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes
+from musclewalk.atomic_io import atomic_write_bytes
+from musclewalk.envs.walk import WalkEnv
 
 FloatArray = NDArray[np.float64]
 
-#: Reward terms recorded per step (``reward`` is the env's scalar; the rest are ``info`` keys).
-REWARD_TERMS: tuple[str, ...] = ("reward", "reward_imitation", "reward_goal", "reward_effort", "imitation", "goal",
-                                 "effort", "mse_pos", "mse_vel")
+#: Logged ``info`` flags a rollout keeps once, not per step (:attr:`Rollout.sim_unstable`).
+_EPISODE_FLAGS = ("sim_unstable",)
+#: Reward terms recorded per step: ``reward`` (the env's scalar), then the per-step ``info`` terms the env
+#: publishes (:attr:`WalkEnv.LOGGED_TERMS <musclewalk.envs.walk.WalkEnv.LOGGED_TERMS>`) but its flags.
+REWARD_TERMS: tuple[str, ...] = ("reward", *(t for t in WalkEnv.LOGGED_TERMS if t not in _EPISODE_FLAGS))
 
 #: The vertical component of the ground-frame force blocks (Y up).
 VERTICAL = "y"
@@ -160,7 +163,7 @@ def make_run_env(run: Any, **kw: Any) -> Any:
 
 def record_episode(env: Any, policy: Policy, seed: int = 0, max_steps: int | None = None,
                    on_frame: Callable[[Any], None] | None = None) -> Rollout:
-    """Run one episode of ``policy`` (observation -> action) on ``env`` (a :func:`musclewalk.training.run.make_env`
+    """Run one episode of ``policy`` (observation -> action) on ``env`` (a :func:`musclewalk.envs.make.make_env`
     env) from ``reset(seed=seed)`` and record it; ``max_steps`` caps the steps (default: until the env ends it).
     ``on_frame(env)`` is called after the reset and after every step (rendering)."""
     u = env.unwrapped

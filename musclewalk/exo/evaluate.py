@@ -37,9 +37,9 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_json, atomic_write_text
-from musclewalk.evaluation.evaluate import _nanmean, _portable, episode_metrics
-from musclewalk.evaluation.metrics import heel_strikes_from_grf, segment_cycles
+from musclewalk.atomic_io import atomic_write_json, atomic_write_text
+from musclewalk.evaluation.evaluate import episode_metrics, portable_path
+from musclewalk.evaluation.metrics import heel_strikes_from_grf, nanmean, segment_cycles
 from musclewalk.evaluation.rollout import Rollout, record_episode
 
 FloatArray = NDArray[np.float64]
@@ -174,7 +174,7 @@ def _summary(eps: Sequence[dict[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = {"episodes": len(eps), "walks": int(sum(e["walks"] for e in eps)),
                            "fell": int(sum(bool(e["terminated"]) for e in eps))}
     for k in keys:
-        out[k] = _nanmean([e.get(k, float("nan")) for e in eps])
+        out[k] = nanmean([e.get(k, float("nan")) for e in eps])
     peaks = [e["exo_peak_torque_N_m"] for e in eps if "exo_peak_torque_N_m" in e]
     if peaks:
         out["exo_peak_torque_N_m"] = {c: float(max(p[c] for p in peaks)) for c in peaks[0]}
@@ -187,11 +187,12 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
                  random_phases: bool = False) -> Path:
     """Evaluate an ``exo train`` run (module docstring) with impairment ``wearer`` (default: the run's own);
     returns the path of ``exo_evaluation.json``."""
+    from musclewalk.envs.make import make_env
     from musclewalk.envs.walk import WalkEnv
     from musclewalk.exo.wearer import make_wearer
     from musclewalk.model.devices import load_device
     from musclewalk.model.impairments import load_impairment
-    from musclewalk.training.run import load_run, make_env
+    from musclewalk.training.run import load_run
 
     if episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
@@ -271,7 +272,7 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
     assert healthy_effort is not None
     coords_all = load_device(exo_cfg.device).coordinates
     report: dict[str, Any] = {
-        "run_dir": _portable(Path(run_dir)), "model_path": _portable(Path(run.model_path)), "env_id": run.env_id,
+        "run_dir": portable_path(run_dir), "model_path": portable_path(run.model_path), "env_id": run.env_id,
         "env_kwargs": run.env_kwargs, "device": exo_cfg.device, "wearer": exo_cfg.wearer, "impairment": profile,
         "impairment_description": load_impairment(profile).description if profile else "healthy",
         "seconds": seconds, "episodes": episodes, "seed": seed, "start_phases": starts,
@@ -387,7 +388,7 @@ def plot_cycles(report: dict[str, Any], path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from musclewalk.configs import atomic_write_bytes
+    from musclewalk.atomic_io import atomic_write_bytes
 
     fig = cycles_figure(report)
     buf = io.BytesIO()

@@ -8,7 +8,7 @@ model with its impairment and the device's cuffs). By spec string (``ExoWalkEnv(
   of a parameter file; a bare ``NAME`` is a file of ``assets/controllers/`` (``reflex_2d_1.25_v2``).
 - ``sb3:RUN``: a trained walking policy (an ``act train`` run folder on a ``Walk*`` env, raw or with its frozen
   encoder), acting deterministically on the wearer's observation through its run's VecNormalize statistics;
-  its excitations are its actions mapped as in training (:class:`musclewalk.training.run.ExcitationAction`).
+  its excitations are its actions mapped as in training (:class:`musclewalk.envs.make.ExcitationAction`).
   The wearer's env options start from the run's ``env_kwargs`` (the phase observation it was trained with), and
   the run's model and physics must be the exo task's.
 

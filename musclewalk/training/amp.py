@@ -60,7 +60,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 from torch import nn
 
-from musclewalk.configs import atomic_write_bytes
+from musclewalk.atomic_io import atomic_write_bytes
 from musclewalk.training.amp_features import (
     AMPFeatureMap,
     amp_features,

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from musclewalk.envs.make import make_env
 from musclewalk.training.config import TrainConfig
-from musclewalk.training.run import make_env
 from musclewalk.training.vec import RewardPlugin
 
 

@@ -11,7 +11,7 @@ from typing import IO, Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
-from musclewalk.configs import atomic_write
+from musclewalk.atomic_io import atomic_write
 from musclewalk.training.run import CHECKPOINT_DIR, checkpoints, vecnormalize_for
 from musclewalk.training.vec import REWARD_TERMS, TermMeans
 

@@ -19,7 +19,7 @@ All use separate policy and value MLPs of 3 hidden layers of 312 units (tanh). :
 builds a preset; the CLI's precedence is preset < ``--config FILE`` < options, and the JSON fields
 (``env_kwargs``, ``reward_kwargs``) are merged key by key across those layers.
 
-How actions reach the muscles (``action_transform``, see :class:`musclewalk.training.run.ExcitationAction`):
+How actions reach the muscles (``action_transform``, see :class:`musclewalk.envs.make.ExcitationAction`):
 
 - ``"clip"`` (default): the policy acts in ``Box(-1, 1)``; SB3 clips the Gaussian sample to [-1, 1] and the
   wrapper maps it linearly onto excitations ``u = (a + 1) / 2`` in [0, 1] (saturating at 0 and 1).

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_path
+from musclewalk.atomic_io import atomic_path
 
 DEMO_FILE = "demonstrations.npz"
 BC_FILE = "bc.json"
@@ -129,7 +129,7 @@ def parse_demonstrator(spec: str) -> tuple[str, Path]:
 
 
 def inverse_action(excitation: NDArray[np.floating], transform: str, bound: float = 5.0) -> NDArray[np.float32]:
-    """The policy action that :class:`~musclewalk.training.run.ExcitationAction` maps onto ``excitation`` (in
+    """The policy action that :class:`~musclewalk.envs.make.ExcitationAction` maps onto ``excitation`` (in
     [0, 1], shape ``(..., nu)``): ``2 u - 1`` for ``"clip"``, ``artanh(2 u - 1)`` (within +-``bound``) for
     ``"tanh"``."""
     x = np.clip(2.0 * np.asarray(excitation, dtype=np.float64) - 1.0, -1.0, 1.0)
@@ -166,7 +166,7 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
     ``round_index`` is recorded as each episode's round."""
     from musclewalk.control.params import ReflexParams
     from musclewalk.control.reflex import ReflexController
-    from musclewalk.training.run import make_env
+    from musclewalk.envs.make import make_env
 
     if episodes < 1 or max_steps < 1:
         raise ValueError(f"need episodes >= 1 and max_steps >= 1, got {episodes}, {max_steps}")

@@ -18,8 +18,9 @@ both naming the file and what was expected. A run whose config says it used VecN
 saved with its model file, and one whose config names an encoder needs its own copy in ``RUN/encoder``: neither
 is silently run without (unnormalised observations, or the encoder at the path stored in the model file).
 
-:func:`make_env` is the one place that turns ``(env_id, env_kwargs)`` into the environment a policy sees
-(the action transform included), so training, evaluation, data collection and rendering agree.
+A run's environment is :func:`musclewalk.envs.make.make_env` of its config (:meth:`LoadedRun.make_env`);
+``make_env`` and ``ExcitationAction`` are re-exported here for compatibility, their home is
+:mod:`musclewalk.envs.make`.
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
+
+from musclewalk.envs.make import ExcitationAction, make_env  # noqa: F401  (re-exported for compatibility)
 
 CONFIG_FILE = "config.json"
 VERSIONS_FILE = "versions.json"
@@ -55,47 +57,6 @@ _MODEL_EXPECTED = "a zip with 'data' and 'policy.pth', as PPO.save writes it"
 _VECNORMALIZE_EXPECTED = "a pickled stable_baselines3 VecNormalize, as VecNormalize.save writes it"
 
 logger = logging.getLogger(__name__)
-
-
-class ExcitationAction(gym.ActionWrapper):
-    """Policy actions in ``Box(-1, 1)`` mapped onto muscle excitations in [0, 1].
-
-    ``transform="clip"``: ``u = (a + 1) / 2``; SB3 clips the Gaussian sample to [-1, 1] first, so excitations
-    saturate at 0 and 1. ``transform="tanh"`` (the study's squashing): ``u = (tanh(a) + 1) / 2`` on an
-    unbounded ``Box(-inf, inf)``-like range ``[-bound, bound]`` (``bound`` 5: tanh(5) = 0.9999).
-    """
-
-    def __init__(self, env: gym.Env, transform: str = "clip", bound: float = 5.0) -> None:
-        super().__init__(env)
-        if transform not in ("clip", "tanh"):
-            raise ValueError(f"action transform must be 'clip' or 'tanh', got {transform!r}")
-        self.transform = transform
-        n = env.action_space.shape[0]  # type: ignore[index]
-        hi = 1.0 if transform == "clip" else bound
-        self.action_space = spaces.Box(-hi, hi, (n,), np.float32)
-
-    def action(self, action: Any) -> np.ndarray:
-        a = np.asarray(action, dtype=np.float64)
-        return 0.5 * (np.tanh(a) + 1.0) if self.transform == "tanh" else 0.5 * (a + 1.0)
-
-
-def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, *, max_episode_steps: int | None = None,
-             action_transform: str = "clip", render_mode: str | None = None) -> gym.Env:
-    """``gymnasium.make(env_id, **env_kwargs)``, wrapped in :class:`ExcitationAction` when its actions are muscle
-    excitations (``Box(0, 1)``); an env whose actions are already in ``Box(-1, 1)`` (the exoskeleton's normalised
-    torques, ``musclewalk/ExoWalk2D-v0``) is returned as it is."""
-    import musclewalk.envs  # noqa: F401  (registers the ids)
-
-    kw = dict(env_kwargs or {})
-    if max_episode_steps is not None:
-        kw["max_episode_steps"] = max_episode_steps
-    if render_mode is not None:
-        kw["render_mode"] = render_mode
-    env = gym.make(env_id, **kw)
-    space = env.action_space
-    if isinstance(space, spaces.Box) and np.all(space.low == -1.0) and np.all(space.high == 1.0):
-        return env
-    return ExcitationAction(env, action_transform)
 
 
 def read_config(run_dir: str | os.PathLike[str]) -> dict[str, Any]:

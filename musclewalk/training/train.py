@@ -22,7 +22,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from musclewalk.configs import atomic_write_json
+from musclewalk.atomic_io import atomic_write_dir, atomic_write_json
+from musclewalk.envs.make import make_env
 from musclewalk.threads import torch_threads
 from musclewalk.training.config import TrainConfig, policy_kwargs
 from musclewalk.training.run import (
@@ -34,7 +35,6 @@ from musclewalk.training.run import (
     TENSORBOARD_DIR,
     VERSIONS_FILE,
     checkpoints,
-    make_env,
     vecnormalize_for,
 )
 from musclewalk.training.vec import RewardPlugin, build_training_env, reward_plugin
@@ -113,28 +113,25 @@ def versions(env_id: str) -> dict[str, Any]:
 
 
 def copy_encoder(source: str | os.PathLike[str], run_dir: Path) -> Path:
-    """Copy the encoder artifact into ``RUN/encoder`` (through a temporary folder and a rename)."""
+    """Copy the encoder artifact into ``RUN/encoder`` (through a hidden temporary folder and a rename,
+    :func:`~musclewalk.atomic_io.atomic_write_dir`); an existing ``RUN/encoder`` is kept."""
     dest = run_dir / ENCODER_DIR
     if dest.exists():
         return dest
     src = Path(source)
     if not src.is_dir():
         raise FileNotFoundError(f"encoder {source}: no such artifact folder")
-    tmp = run_dir / f".{ENCODER_DIR}.{os.getpid()}.tmp"
-    shutil.rmtree(tmp, ignore_errors=True)
-    shutil.copytree(src, tmp)
-    os.replace(tmp, dest)
-    return dest
+    return atomic_write_dir(dest, lambda tmp: shutil.copytree(src, tmp, dirs_exist_ok=True))
 
 
 def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
     """Fail early if the artifact does not fit the env's observations (size, and layout where it records one)."""
-    from musclewalk.encoders import load_encoder
+    from musclewalk.encoders import ENCODER_KINDS, load_encoder
     from musclewalk.encoders.base import read_artifact_meta
 
     env = make_env(config.env_id, config.effective_env_kwargs(), action_transform=config.action_transform)
     try:
-        meta = read_artifact_meta(encoder_dir)
+        meta = read_artifact_meta(encoder_dir, ENCODER_KINDS)
         # the encoder sees the physics' observation; a phase block (phase_observation) is joined to its code
         encoded = env.unwrapped.physics.layout
         layout = encoded if meta.get("layout") is not None else None

@@ -28,9 +28,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from musclewalk.envs.make import make_env
 from musclewalk.envs.walk import WalkEnv
 from musclewalk.training.config import TrainConfig
-from musclewalk.training.run import MONITOR_DIR, make_env
+from musclewalk.training.run import MONITOR_DIR
 
 #: Per-step reward terms of ``WalkEnv``'s info (the env publishes them), logged to TensorBoard
 #: (``reward_terms/<name>``) and, as episode means, to the Monitor CSV (``ep_<name>`` columns).

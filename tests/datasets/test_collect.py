@@ -98,7 +98,7 @@ def test_walk2d_and_sb3_policy(tmp_path):
     from stable_baselines3 import PPO
 
     from musclewalk.configs import atomic_write_json
-    from musclewalk.training.run import make_env
+    from musclewalk.envs.make import make_env
 
     run = tmp_path / "run"
     run.mkdir()

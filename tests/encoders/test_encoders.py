@@ -75,7 +75,7 @@ def test_save_load_round_trip(fitted, artifacts, data, kind):
     X = data["test"]
     np.testing.assert_array_equal(loaded.encode(X), enc.encode(X))
     np.testing.assert_array_equal(loaded.reconstruct(X, raw=True), enc.reconstruct(X, raw=True))
-    assert type(enc).load(path, expected_layout=LAYOUT, expected_input_dim=OBS_DIM).kind == kind
+    assert load_encoder(path, expected_layout=LAYOUT, expected_input_dim=OBS_DIM, kind=kind).kind == kind
 
     meta = json.loads((path / "artifact.json").read_text())
     assert meta["kind"] == kind and meta["input_dim"] == OBS_DIM and meta["latent_dim"] == 66
@@ -88,11 +88,47 @@ def test_save_load_round_trip(fitted, artifacts, data, kind):
         assert len(meta["history"]["train_loss"]) == len(meta["history"]["val_loss"]) == 3
 
 
-def test_load_wrong_class(artifacts):
-    with pytest.raises(TypeError, match="holds a 'pca' encoder"):
+def test_load_wrong_kind(artifacts):
+    with pytest.raises(TypeError, match="holds a 'pca' encoder, not 'ae'"):
+        load_encoder(artifacts["pca"], kind="ae")
+    with pytest.raises(ValueError, match="unknown encoder kind 'nope'"):
+        load_encoder(artifacts["pca"], kind="nope")
+    assert isinstance(load_encoder(artifacts["pca"]), PCAEncoder)
+    assert isinstance(load_encoder(artifacts["vae"], kind="vae"), VAEEncoder)
+
+
+def test_encoder_load_is_a_deprecated_alias(artifacts):
+    """``Encoder.load`` still works as before (any kind on ``Encoder``, its own kind on a subclass), with a
+    DeprecationWarning pointing to ``load_encoder``."""
+    with pytest.warns(DeprecationWarning, match="load_encoder"):
+        assert isinstance(Encoder.load(artifacts["pca"]), PCAEncoder)
+    with pytest.warns(DeprecationWarning), pytest.raises(TypeError, match="holds a 'pca' encoder, not 'ae'"):
         AEEncoder.load(artifacts["pca"])
-    assert isinstance(Encoder.load(artifacts["pca"]), PCAEncoder)
-    assert isinstance(VAEEncoder.load(artifacts["vae"]), VAEEncoder)
+    with pytest.warns(DeprecationWarning):
+        vae = VAEEncoder.load(artifacts["vae"], expected_layout=LAYOUT, expected_input_dim=OBS_DIM)
+    assert type(vae) is VAEEncoder
+    with pytest.warns(DeprecationWarning), pytest.raises(EncoderMismatchError, match="expected 300-dim"):
+        Encoder.load(artifacts["vae"], expected_input_dim=300)
+
+
+def test_base_does_not_import_the_registry():
+    """The kinds import base; base must not import the registry that imports them (no import circle)."""
+    import ast
+    import inspect
+
+    import musclewalk.encoders.base as base
+
+    tree = ast.parse(inspect.getsource(base))
+    names = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    names |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    assert not {m for m in names if m and m.startswith("musclewalk.encoders.") and m.split(".")[-1] in
+                ("registry", "ae", "vae", "pca", "features")}
+
+
+def test_mismatch_error_is_a_layout_mismatch():
+    from musclewalk.envs.layout import LayoutMismatchError
+
+    assert issubclass(EncoderMismatchError, LayoutMismatchError) and issubclass(EncoderMismatchError, ValueError)
 
 
 def test_mismatched_layout_names_both_blocks(artifacts):

@@ -53,3 +53,55 @@ def test_gaps_and_duplicates_are_rejected():
         ObservationLayout((Block("a", 0, 2, "m", ("x", "y")), Block("b", 3, 4, "m", ("z",))))
     with pytest.raises(ValueError, match="unique"):
         ObservationLayout((Block("a", 0, 1, "m", ("x",)), Block("a", 1, 2, "m", ("y",))))
+
+
+# ------------------------------------------------------------------------------- the stored (dict) form
+
+
+def test_canonical_layout_accepts_every_form():
+    from musclewalk.envs.layout import canonical_layout, layout_size
+
+    L = walk_layout(MUSCLES, GAIT14DOF22MUSC_COORDINATES)
+    as_dicts = canonical_layout(L)
+    assert as_dicts == L.to_list()  # an ObservationLayout (to_list), with labels
+    assert canonical_layout(as_dicts) == as_dicts  # its own output
+    assert canonical_layout(L.blocks) == as_dicts  # block objects
+    assert json.loads(json.dumps(as_dicts)) == as_dicts
+    assert canonical_layout([{"name": "q", "start": 0, "stop": 2, "units": "rad"}]) == \
+        [{"name": "q", "start": 0, "stop": 2, "units": "rad"}]  # no labels: none added
+    assert layout_size(L) == 296 and layout_size([]) == 0
+    with pytest.raises(ValueError, match="layout block 0 .* needs keys name, start, stop, units"):
+        canonical_layout([{"name": "q", "start": 0}])
+    with pytest.raises(ValueError, match="needs 0 <= start < stop"):
+        canonical_layout([{"name": "q", "start": 3, "stop": 3, "units": "m"}])
+
+
+def test_first_layout_difference_names_the_block():
+    from musclewalk.envs.layout import canonical_layout, first_layout_difference, layout_difference
+
+    L = canonical_layout(walk_layout(MUSCLES, GAIT14DOF22MUSC_COORDINATES))
+    assert first_layout_difference(L, L) is None
+    unlabelled = [{k: v for k, v in b.items() if k != "labels"} for b in L]
+    assert first_layout_difference(L, unlabelled) is None  # labels compared only when both have them
+    other = [dict(b) for b in L]
+    other[8] = {**other[8], "labels": ["x"] + other[8]["labels"][1:]}
+    assert "block 8" in first_layout_difference(L, other) and "labels differ at 0" in first_layout_difference(L, other)
+    diff = layout_difference(walk_layout(MUSCLES, GAIT14DOF22MUSC_COORDINATES), L[:-1])
+    assert diff.startswith("block 15: artifact has {'name': 'foot_l_torque'") and "expected <no block>" in diff
+    assert "(artifact 16 blocks / 296 dims, expected 15 blocks / 293 dims)" in diff
+
+
+def test_check_compatible_raises_layout_mismatch():
+    from musclewalk.envs.layout import LayoutMismatchError, canonical_layout, check_compatible
+
+    L = walk_layout(MUSCLES, GAIT14DOF22MUSC_COORDINATES)
+    rec = canonical_layout(L)
+    check_compatible("artifact x", rec, 296, L, 296)  # matching: no error
+    check_compatible("artifact x", None, 296)  # nothing expected: nothing checked
+    with pytest.raises(LayoutMismatchError, match="^artifact x takes 296-dim observations, expected 300-dim$"):
+        check_compatible("artifact x", rec, 296, expected_input_dim=300)
+    with pytest.raises(LayoutMismatchError, match="^artifact x records no observation layout, expected 16 blocks"):
+        check_compatible("artifact x", None, 296, L)
+    with pytest.raises(LayoutMismatchError, match="^artifact x was fitted on a different observation layout: block 0"):
+        check_compatible("artifact x", rec[1:], 296, L)
+    assert issubclass(LayoutMismatchError, ValueError)

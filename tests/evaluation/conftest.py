@@ -19,7 +19,8 @@ def make_tiny_run(run_dir: Path, encoder: Any = None, seed: int = 0, total_times
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from musclewalk.training.run import MONITOR_DIR, make_env
+    from musclewalk.envs.make import make_env
+    from musclewalk.training.run import MONITOR_DIR
 
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / MONITOR_DIR).mkdir(exist_ok=True)

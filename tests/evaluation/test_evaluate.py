@@ -17,7 +17,7 @@ from .conftest import ENV_ID, ENV_KWARGS, MAX_EPISODE_STEPS
 
 
 def test_rollout_matches_the_env_reward_and_reference(tmp_path: Path) -> None:
-    from musclewalk.training.run import make_env
+    from musclewalk.envs.make import make_env
 
     env = make_env(ENV_ID, ENV_KWARGS)
     r = record_episode(env, lambda obs: np.zeros(22, dtype=np.float32), seed=3, max_steps=15)

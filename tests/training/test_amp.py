@@ -14,6 +14,7 @@ from stable_baselines3.common.logger import configure
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
+from musclewalk.envs.make import make_env
 from musclewalk.training.amp import (
     AMP,
     AMPCallback,
@@ -30,7 +31,6 @@ from musclewalk.training.amp import (
     reference_transitions,
     style_reward,
 )
-from musclewalk.training.run import make_env
 
 ENV_2D = "musclewalk/Walk2D-v1"
 ENV_3D = "musclewalk/Walk3D-v1"

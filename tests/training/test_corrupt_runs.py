@@ -118,7 +118,8 @@ def test_sound_run_and_helpers(raw):
 def test_vecnormalize_of_another_env_is_refused(raw, tmp_path):
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from musclewalk.training.run import load_vecnormalize, make_env
+    from musclewalk.envs.make import make_env
+    from musclewalk.training.run import load_vecnormalize
 
     venv = DummyVecEnv([lambda: make_env("musclewalk/Walk2D-v1")])  # 296 entries, the run's env has 298
     try:

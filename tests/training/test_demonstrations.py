@@ -9,8 +9,8 @@ import math
 import numpy as np
 import pytest
 
+from musclewalk.envs.make import ExcitationAction, make_env
 from musclewalk.training import demonstrations as demo
-from musclewalk.training.run import ExcitationAction, make_env
 from tests.training.conftest import tiny_config
 
 REFLEX = "assets/controllers/reflex_2d_1.25_v2.json"

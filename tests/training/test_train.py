@@ -190,7 +190,7 @@ def test_cli_end_to_end(tmp_path, capsys):
 
 
 def test_tanh_transform_bounds():
-    from musclewalk.training.run import make_env
+    from musclewalk.envs.make import make_env
 
     env = make_env("musclewalk/Walk2D-v1", action_transform="tanh")
     assert float(env.action_space.high[0]) == 5.0

@@ -1,5 +1,8 @@
 """``see report``: the study's reconstruction table (Table 4.1) and 2-D latent density plot (Figure 4.1).
 
+Phase 1's report reads encoder artifacts and fits small encoders on a collected dataset, so it sits with the
+datasets (it uses :mod:`musclewalk.datasets.collect`, ``fit`` and ``preprocess``, and the encoders below them).
+
 Table: for every encoder artifact, the reconstruction MSE mean +/- std on its held-out test episodes
 (``metrics["test"]`` written by ``see fit``; per-sample mean over dimensions of the squared error in z-scored
 units, population std over samples), next to the study's figures (:data:`STUDY_TABLE_4_1`), as Markdown and CSV.
@@ -23,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes, atomic_write_json, atomic_write_text
+from musclewalk.atomic_io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
 #: The study's Table 4.1: test reconstruction MSE (mean, std), z-scored units.
 STUDY_TABLE_4_1: dict[str, tuple[float, float]] = {"ae": (0.0004, 0.0042), "vae": (0.0013, 0.0070),
@@ -65,11 +68,12 @@ class ReconstructionRow:
 
 
 def read_artifact_meta(directory: str | os.PathLike[str]) -> dict[str, Any]:
-    """``artifact.json`` of an encoder artifact, checked (:func:`musclewalk.encoders.base.read_artifact_meta`);
-    errors name the file."""
+    """``artifact.json`` of an encoder artifact of a known kind, checked
+    (:func:`musclewalk.encoders.base.read_artifact_meta`); errors name the file."""
     from musclewalk.encoders.base import read_artifact_meta as read
+    from musclewalk.encoders.registry import ENCODER_KINDS
 
-    return read(directory)
+    return read(directory, ENCODER_KINDS)
 
 
 def reconstruction_row(directory: str | os.PathLike[str]) -> ReconstructionRow:
@@ -185,14 +189,14 @@ def plot_latent_densities(codes: dict[str, NDArray[np.floating]], path: str | os
 
 
 def _check_layouts(dirs: list[str], layout: Any, dataset_file: Path) -> None:
-    from musclewalk.encoders.base import canonical_layout, first_layout_difference
+    from musclewalk.envs.layout import canonical_layout, layout_difference
 
     exp = canonical_layout(layout)
     for d in dirs:
         meta = read_artifact_meta(d)
         if meta.get("layout") is None:
             continue
-        diff = first_layout_difference(canonical_layout(meta["layout"]), exp)
+        diff = layout_difference(meta["layout"], exp)
         if diff is not None:
             raise ValueError(f"{Path(d) / 'artifact.json'}: field 'layout' does not match field 'layout' of "
                              f"{dataset_file}: {diff}")

@@ -1,0 +1,54 @@
+"""The one place every environment a policy sees is built: ``(env_id, env_kwargs)`` -> wrapped gymnasium env.
+
+:func:`make_env` is what training, evaluation, data collection, the exoskeleton's wearer and rendering all call,
+so they agree on the env and on how a policy's actions reach the muscles (:class:`ExcitationAction`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+import musclewalk.envs  # noqa: F401  (registers the ids; importing this module has run it already)
+
+
+class ExcitationAction(gym.ActionWrapper):
+    """Policy actions in ``Box(-1, 1)`` mapped onto muscle excitations in [0, 1].
+
+    ``transform="clip"``: ``u = (a + 1) / 2``; SB3 clips the Gaussian sample to [-1, 1] first, so excitations
+    saturate at 0 and 1. ``transform="tanh"`` (the study's squashing): ``u = (tanh(a) + 1) / 2`` on an
+    unbounded ``Box(-inf, inf)``-like range ``[-bound, bound]`` (``bound`` 5: tanh(5) = 0.9999).
+    """
+
+    def __init__(self, env: gym.Env, transform: str = "clip", bound: float = 5.0) -> None:
+        super().__init__(env)
+        if transform not in ("clip", "tanh"):
+            raise ValueError(f"action transform must be 'clip' or 'tanh', got {transform!r}")
+        self.transform = transform
+        n = env.action_space.shape[0]  # type: ignore[index]
+        hi = 1.0 if transform == "clip" else bound
+        self.action_space = spaces.Box(-hi, hi, (n,), np.float32)
+
+    def action(self, action: Any) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        return 0.5 * (np.tanh(a) + 1.0) if self.transform == "tanh" else 0.5 * (a + 1.0)
+
+
+def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, *, max_episode_steps: int | None = None,
+             action_transform: str = "clip", render_mode: str | None = None) -> gym.Env:
+    """``gymnasium.make(env_id, **env_kwargs)``, wrapped in :class:`ExcitationAction` when its actions are muscle
+    excitations (``Box(0, 1)``); an env whose actions are already in ``Box(-1, 1)`` (the exoskeleton's normalised
+    torques, ``musclewalk/ExoWalk2D-v0``) is returned as it is."""
+    kw = dict(env_kwargs or {})
+    if max_episode_steps is not None:
+        kw["max_episode_steps"] = max_episode_steps
+    if render_mode is not None:
+        kw["render_mode"] = render_mode
+    env = gym.make(env_id, **kw)
+    space = env.action_space
+    if isinstance(space, spaces.Box) and np.all(space.low == -1.0) and np.all(space.high == 1.0):
+        return env
+    return ExcitationAction(env, action_transform)
