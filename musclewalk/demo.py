@@ -32,6 +32,7 @@ import numpy as np
 
 from musclewalk import __version__
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
+from musclewalk.envs import CURRENT_ENV_IDS
 from musclewalk.model.assets import ASSETS_DIR, MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.mjcf_build import build_xml
@@ -39,7 +40,7 @@ from musclewalk.model.simulate import constant_excitation, simulate, standing_st
 from musclewalk.model.stepping import ThelenStepper
 from musclewalk.motion.mot import table_from_rollout, write_mot
 
-ENV_FOR_MODEL = {"gait14dof22musc": "musclewalk/Walk3D-v2", "gait14dof22musc_planar": "musclewalk/Walk2D-v2"}
+ENV_FOR_MODEL = {"gait14dof22musc": CURRENT_ENV_IDS["Walk3D"], "gait14dof22musc_planar": CURRENT_ENV_IDS["Walk2D"]}
 #: stage 3's walker: the reflex controller tuned for 1.25 m/s on musclewalk/Walk2D-v2 (assets/controllers/README.md)
 WALKER_PARAMS = ASSETS_DIR / "controllers" / "reflex_2d_1.25_v2.json"
 

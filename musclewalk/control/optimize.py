@@ -15,6 +15,9 @@ its cost (:func:`episode_cost`) is
                                                     60 deg with fewer than 2 strikes)
     + stance_weight |stance_fraction - 0.6|         mean over feet (0.6 with fewer than 2 strikes)
     + drift_weight max_t |z(t) - z(0)|              lateral pelvis excursion (m; 3-D)
+    + yaw_weight max_t |yaw(t) - yaw(0)|            pelvis heading excursion (rad; 3-D)
+    + flat_weight |flat_fraction - 0.4|             share of stance with heel and toes both loaded, mean over
+                                                    feet (humans: foot flat from ~15 % to ~55 % of stance)
 
 and the candidate's cost is the mean over its starts. With ``fall_survival_only`` a fallen episode costs only
 ``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``: while nothing walks yet (3-D from a 2-D start) the
@@ -69,17 +72,15 @@ LOG_COLUMNS = ("generation", "episodes", "wall_min", "best_cost", "best_duration
                "gen_best_duration_s", "gen_best_speed", "gen_median_cost", "sigma")
 
 
-#: The version ``--env Walk2D`` / ``Walk3D`` means (the environments' current one, OpenSim's muscles).
-CURRENT_VERSION = "v2"
-
-
 def env_id_for(env: str) -> str:
-    """``Walk2D`` / ``Walk3D`` (the current version, v2) or a full id (``musclewalk/Walk3D-v1``) to a registered
-    id."""
+    """``Walk2D`` / ``Walk3D`` (the current versions, :data:`musclewalk.envs.CURRENT_ENV_IDS`: Walk2D-v2,
+    Walk3D-v3) or a full id (``musclewalk/Walk3D-v1``) to a registered id."""
     if "/" in env:
         return env
     if env in ("Walk2D", "Walk3D"):
-        return f"musclewalk/{env}-{CURRENT_VERSION}"
+        from musclewalk.envs import CURRENT_ENV_IDS
+
+        return CURRENT_ENV_IDS[env]
     if env.startswith(("Walk2D-", "Walk3D-")):
         return f"musclewalk/{env}"
     raise ValueError(f"--env must be Walk2D, Walk3D or an env id (musclewalk/Walk3D-v1), got {env!r}")
@@ -90,7 +91,8 @@ class OptimizeConfig:
     """``musclewalk control optimize``: one CMA-ES run (single source of defaults and CLI help)."""
 
     env: str = field(default="Walk2D", metadata={
-        "help": "Walk2D or Walk3D (the current v2 envs) or a full env id such as musclewalk/Walk3D-v1"})
+        "help": "Walk2D or Walk3D (the current envs: Walk2D-v2, Walk3D-v3) or a full env id such as "
+                "musclewalk/Walk3D-v1"})
     speed: float = field(default=1.25, metadata={"help": "target mean forward speed (m/s)"})
     seed: int = field(default=0, metadata={"help": "CMA-ES seed (numpy's global RNG; episodes are deterministic)"})
     init_params: str | None = field(default=None, metadata={
@@ -121,6 +123,10 @@ class OptimizeConfig:
         "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
     drift_weight: float = field(default=0.0, metadata={
         "help": "cost per m of the largest lateral pelvis excursion from the start (3-D; 0: off)"})
+    flat_weight: float = field(default=0.0, metadata={
+        "help": "cost per unit of |foot-flat fraction of stance - 0.4| (heel and toe spheres both loaded; 0: off)"})
+    yaw_weight: float = field(default=0.0, metadata={
+        "help": "cost per rad of the largest pelvis yaw (heading) excursion from the start (3-D; 0: off)"})
     fall_survival_only: bool = field(default=False, metadata={
         "help": "a fallen episode costs fall_weight (1.2 - t/T) + the speed term only (no gait-quality terms)"})
     workers: int = field(default=2, metadata={"help": "worker processes (1: evaluate in this process)"})
@@ -142,7 +148,7 @@ class OptimizeConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
-                     "gait_weight", "stance_weight", "drift_weight"):
+                     "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -204,6 +210,9 @@ class EpisodeRecord:
         unstable: the physics blew up (counts as a fall).
         joints: ``{"knee_angle_r": (n,) rad, ...}`` hip flexion, knee and ankle angles of both legs.
         z: lateral pelvis position (m, ground frame, rightward), steps 0..n (empty: not recorded).
+        yaw: pelvis rotation (heading, rad), steps 0..n (empty: not recorded, or planar).
+        foot_loads: ``{"heel_r": (n,) N, "toe_r": ..., "heel_l": ..., "toe_l": ...}`` normal force on the heel
+            sphere and on the toe spheres together (empty: not recorded).
     """
 
     dt: float
@@ -217,6 +226,8 @@ class EpisodeRecord:
     unstable: bool = False
     joints: dict[str, FloatArray] = field(default_factory=dict)
     z: FloatArray = field(default_factory=lambda: np.zeros(0))
+    yaw: FloatArray = field(default_factory=lambda: np.zeros(0))
+    foot_loads: dict[str, FloatArray] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -238,6 +249,26 @@ class EpisodeResult:
     gait_rmse: float = float("nan")
     stance_fraction: float = float("nan")
     drift: float = 0.0
+    yaw: float = 0.0
+    flat_fraction: float = float("nan")
+
+
+#: A sphere counts as loaded above this normal force (N).
+SPHERE_LOAD = 20.0
+TARGET_FLAT = 0.4
+
+
+def flat_fraction(rec: EpisodeRecord) -> float:
+    """Share of stance steps (foot loaded above :data:`SPHERE_LOAD`) on which the heel and the toes are both
+    loaded, mean over the feet; NaN without recorded loads, 0 for a foot never loaded."""
+    if not rec.foot_loads:
+        return float("nan")
+    out = []
+    for s in ("r", "l"):
+        heel, toe = rec.foot_loads[f"heel_{s}"] > SPHERE_LOAD, rec.foot_loads[f"toe_{s}"] > SPHERE_LOAD
+        stance = heel | toe
+        out.append(float(np.sum(heel & toe) / np.sum(stance)) if stance.any() else 0.0)
+    return float(np.mean(out))
 
 
 def step_symmetry(rec: EpisodeRecord) -> float:
@@ -294,7 +325,11 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     cost = (cfg.fall_weight * (1.0 - survived) + cfg.speed_weight * abs(speed - cfg.speed) + cfg.effort_weight * effort
             + cfg.symmetry_weight * (1.0 if math.isnan(sym) else sym) + cfg.lean_weight * lean)
     drift = float(np.max(np.abs(rec.z - rec.z[0]))) if len(rec.z) else 0.0
-    cost += cfg.drift_weight * drift
+    yaw = float(np.max(np.abs(rec.yaw - rec.yaw[0]))) if len(rec.yaw) else 0.0
+    flat = flat_fraction(rec)
+    cost += cfg.drift_weight * drift + cfg.yaw_weight * yaw
+    if cfg.flat_weight > 0:
+        cost += cfg.flat_weight * abs((0.0 if math.isnan(flat) else flat) - TARGET_FLAT)
     g_rmse, sf = float("nan"), float("nan")
     fell = bool(rec.fell or rec.unstable)
     if fell and cfg.fall_survival_only:
@@ -307,7 +342,7 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
     return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
-                         drift)
+                         drift, yaw, flat)
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}
@@ -352,10 +387,15 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     ctrl.reset(env)
     p = u.physics
     ix, iz = p.coordinates.index("pelvis_tx"), p.coordinates.index("pelvis_tz")
+    iy = p.coordinates.index("pelvis_rotation") if "pelvis_rotation" in p.free_coordinates else None
     act, torso = L["muscle_activation"].slice, L.index("body_pos_rot", "torso.z")
     fr, fl = L.index("foot_r_force", "y"), L.index("foot_l_force", "y")
     q0 = p.coordinate_values()
     x, z, lean, eff, gr, gl = [q0[ix]], [q0[iz]], [], [], [], []
+    yaw = [q0[iy]] if iy is not None else []
+    spheres = p.contact_spheres
+    groups = {f"{k}_{s}": np.array([n.startswith(f"{s}_{k}") for n in spheres]) for s in "rl" for k in ("heel", "toe")}
+    loads: list[FloatArray] = []
     jnames = [f"{j}_{s}" for j in GAIT_JOINTS for s in "rl"]
     jidx = [L.index("joint_pos", n) for n in jnames]
     joints: list[NDArray[np.float32]] = []
@@ -368,16 +408,21 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
         q = p.coordinate_values()
         x.append(q[ix])
         z.append(q[iz])
+        if iy is not None:
+            yaw.append(q[iy])
         a = obs[act].astype(np.float64)
         eff.append(float(a @ a))
         lean.append(-float(obs[torso]))
+        loads.append(p.sphere_loads())
         gr.append(float(obs[fr]))
         gl.append(float(obs[fl]))
         joints.append(obs[jidx])
     jarr = np.asarray(joints, dtype=np.float64).reshape(-1, len(jnames))
+    larr = np.asarray(loads, dtype=np.float64).reshape(-1, len(spheres))
     return EpisodeRecord(float(u.dt), steps * float(u.dt), bool(terminated), np.asarray(x), np.asarray(lean),
                          np.asarray(eff), np.asarray(gr), np.asarray(gl), unstable,
-                         {n: jarr[:, k] for k, n in enumerate(jnames)}, np.asarray(z))
+                         {n: jarr[:, k] for k, n in enumerate(jnames)}, np.asarray(z), np.asarray(yaw),
+                         {g: (larr[:, sel].sum(axis=1) if len(larr) else np.zeros(0)) for g, sel in groups.items()})
 
 
 def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig) -> list[EpisodeResult]:

@@ -249,8 +249,10 @@ class ReflexParams:
 
 
 def default_env_id(dimension: int) -> str:
-    """The current env of a ``dimension``-D controller (v2: OpenSim's Thelen2003 muscles)."""
-    return {2: "musclewalk/Walk2D-v2", 3: "musclewalk/Walk3D-v2"}[dimension]
+    """The current env of a ``dimension``-D controller (:data:`musclewalk.envs.CURRENT_ENV_IDS`)."""
+    from musclewalk.envs import CURRENT_ENV_IDS
+
+    return CURRENT_ENV_IDS[{2: "Walk2D", 3: "Walk3D"}[dimension]]
 
 
 def extend(params: ReflexParams, dimension: int) -> FloatArray:

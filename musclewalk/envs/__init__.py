@@ -6,9 +6,13 @@
 
 Ids (all built from one :class:`~musclewalk.envs.config.WalkConfig`):
 
-- ``musclewalk/Walk3D-v2``: the 3-D gait14dof22musc (14 DoF, 22 muscles), musclewalk's physics with OpenSim's
-  Thelen2003 muscles: elastic tendons (fibre length a state), exact activation dynamics (``physics="thelen"``).
-- ``musclewalk/Walk2D-v2``: the planar gait14dof22musc (9 DoF, 22 muscles), the same physics.
+- ``musclewalk/Walk3D-v3``: the 3-D gait14dof22musc (14 DoF, 22 muscles), musclewalk's physics with OpenSim's
+  Thelen2003 muscles: elastic tendons (fibre length a state), exact activation dynamics (``physics="thelen"``),
+  and torsional friction at the foot contacts (``foot_torsional_friction=0.016`` m: a heel standing alone no
+  longer pivots freely about the vertical).
+- ``musclewalk/Walk3D-v2``: the same without torsional friction (v2's contacts, MuJoCo ``condim`` 3).
+- ``musclewalk/Walk2D-v2``: the planar gait14dof22musc (9 DoF, 22 muscles), v2's physics (the planar model
+  cannot turn about the vertical, so torsional friction would change nothing: there is no Walk2D-v3).
 - ``musclewalk/ExoWalk2D-v0``, ``musclewalk/ExoWalk3D-v0``: an exoskeleton assists an impaired wearer that walks
   with its own controller; the action is the exo's torques (:mod:`musclewalk.exo.env`).
 - ``musclewalk/Walk3D-v1``, ``musclewalk/Walk2D-v1``: musclewalk's stepping with MuJoCo's rigid-tendon muscle
@@ -19,6 +23,8 @@ Ids (all built from one :class:`~musclewalk.envs.config.WalkConfig`):
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 
 from musclewalk.envs.config import IMITATION_COORDINATES, MAX_EPISODE_STEPS, WalkConfig
@@ -26,7 +32,8 @@ from musclewalk.envs.layout import BLOCK_NAMES, BODIES, Block, ObservationLayout
 from musclewalk.envs.walk import WalkEnv
 
 #: Registered ids and the WalkConfig fields each sets (the rest are the defaults).
-ENV_IDS: dict[str, dict[str, str]] = {
+ENV_IDS: dict[str, dict[str, Any]] = {
+    "musclewalk/Walk3D-v3": {"model": "gait14dof22musc", "physics": "thelen", "foot_torsional_friction": 0.016},
     "musclewalk/Walk3D-v2": {"model": "gait14dof22musc", "physics": "thelen"},
     "musclewalk/Walk2D-v2": {"model": "gait14dof22musc_planar", "physics": "thelen"},
     "musclewalk/Walk3D-v1": {"model": "gait14dof22musc"},
@@ -42,8 +49,10 @@ EXO_ENV_IDS: dict[str, dict[str, str]] = {
     "musclewalk/ExoWalk3D-v0": {"model": "gait14dof22musc", "physics": "thelen",
                                 "wearer": "reflex:reflex_3d_1.25_draft"},
 }
-#: The current version of each environment.
-DEFAULT_ENV_ID = "musclewalk/Walk3D-v2"
+#: The current version of each environment (what ``Walk3D`` / ``Walk2D`` mean on the command line).
+CURRENT_ENV_IDS: dict[str, str] = {"Walk3D": "musclewalk/Walk3D-v3", "Walk2D": "musclewalk/Walk2D-v2"}
+#: The environment commands use by default: the current 3-D one.
+DEFAULT_ENV_ID = CURRENT_ENV_IDS["Walk3D"]
 
 for _id, _kwargs in ENV_IDS.items():
     if _id not in gym.registry:
@@ -55,6 +64,7 @@ for _id, _kwargs in EXO_ENV_IDS.items():
                      max_episode_steps=MAX_EPISODE_STEPS)
 
 __all__ = [
-    "BLOCK_NAMES", "BODIES", "DEFAULT_ENV_ID", "ENV_IDS", "EXO_ENV_IDS", "IMITATION_COORDINATES", "MAX_EPISODE_STEPS",
+    "BLOCK_NAMES", "BODIES", "CURRENT_ENV_IDS", "DEFAULT_ENV_ID", "ENV_IDS", "EXO_ENV_IDS", "IMITATION_COORDINATES",
+    "MAX_EPISODE_STEPS",
     "Block", "ObservationLayout", "WalkConfig", "WalkEnv", "walk_layout",
 ]

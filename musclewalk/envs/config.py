@@ -64,6 +64,10 @@ class WalkConfig:
     device: str | None = field(default=None, metadata={
         "help": "an exoskeleton worn (musclewalk.model.devices: hip, ankle, hip_knee, hip_knee_ankle): adds its "
                 "cuffs' mass; its torques are applied by the ExoWalk envs (here it is unpowered); None: none"})
+    foot_torsional_friction: float = field(default=0.0, metadata={
+        "help": "torsional friction of each foot contact sphere (m: the largest torque about the contact normal "
+                "per newton of normal force, (2/3) mu a for a contact patch of radius a under uniform pressure); "
+                "0: none, MuJoCo condim 3, a foot on one sphere pivots freely (v2 and earlier)"})
     imitation_coordinates: tuple[str, ...] = field(default=IMITATION_COORDINATES, metadata={
         "help": "coordinates the imitation reward tracks"})
     imitation_weight: float = 0.6
@@ -89,7 +93,7 @@ class WalkConfig:
             raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
         check_finite_nonnegative(self, ("imitation_weight", "goal_weight", "effort_weight", "position_weight",
                                         "velocity_weight", "position_scale", "velocity_scale", "goal_scale",
-                                        "reset_noise_scale"))
+                                        "reset_noise_scale", "foot_torsional_friction"))
         object.__setattr__(self, "imitation_coordinates", tuple(self.imitation_coordinates))
         if self.impairment is not None:
             from musclewalk.model.impairments import load_impairment

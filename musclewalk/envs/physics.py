@@ -283,6 +283,31 @@ class WalkPhysics:
         qd[self._locked] = 0.0
         return qd
 
+    @property
+    def contact_spheres(self) -> tuple[str, ...]:
+        """Names of the foot contact spheres, in :meth:`sphere_loads` order (OpenSim's ContactSphere names:
+        ``r_heel``, ``r_toe1``, ``r_toe2``, ``l_heel``, ...)."""
+        m = self.model
+        return tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or f"geom{g}" for g in self._spheres)
+
+    def sphere_loads(self) -> FloatArray:
+        """Normal contact force on each foot sphere (N, >= 0), shape ``(n_spheres,)`` in
+        :attr:`contact_spheres` order, summed over that sphere's contacts at the current state."""
+        m, d = self.model, self.data
+        out = np.zeros(len(self._spheres))
+        if d.ncon == 0:
+            return out
+        pos = {int(g): k for k, g in enumerate(self._spheres)}
+        f = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            k = pos.get(int(c.geom1), pos.get(int(c.geom2)))
+            if k is None or c.efc_address < 0:
+                continue
+            mujoco.mj_contactForce(m, d, i, f)
+            out[k] += f[0]
+        return out
+
     def pelvis_height(self) -> float:
         """Height of the pelvis origin above the ground (m)."""
         return float(self.data.xpos[self._pelvis, 1])

@@ -94,11 +94,27 @@ def wearer_spec(cfg: WalkConfig) -> mujoco.MjSpec:
         from musclewalk.model.devices import add_cuffs, load_device
 
         add_cuffs(spec, load_device(cfg.device))
+    if cfg.foot_torsional_friction > 0:
+        set_torsional_friction(spec, cfg.foot_torsional_friction)
     return spec
 
 
+def set_torsional_friction(spec: mujoco.MjSpec, torsional: float) -> None:
+    """Give every foot contact sphere (the sphere geoms that collide, ``contype`` 1) torsional friction
+    ``torsional`` (m) with MuJoCo's ``condim`` 4, in place. MuJoCo takes the larger of the two geoms' values,
+    so the ground plane's own (5 mm) is the floor."""
+    n = 0
+    for g in spec.geoms:
+        if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and g.contype:
+            g.condim = 4
+            g.friction = [g.friction[0], torsional, g.friction[2]]
+            n += 1
+    if n == 0:
+        raise ValueError("foot_torsional_friction: the model has no colliding sphere geoms (foot contacts)")
+
+
 class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
-    """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v2``, ``Walk2D-v2``).
+    """Walk with 22 Hill-type muscles, tracking a real gait cycle (``musclewalk/Walk3D-v3``, ``Walk2D-v2``).
 
     ## Model
     OpenSim's ``gait14dof22musc`` (3-D: 14 DoF, or its planar variant: 9 DoF) built into MuJoCo by
@@ -190,6 +206,9 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     if the physics blows up (MuJoCo's bad qpos / qvel / qacc warnings), so a training run does not crash.
 
     ## Version history
+    - v3 (3-D only): v2 with torsional friction at the foot spheres (``foot_torsional_friction=0.016`` m,
+      ``condim`` 4: (2/3) mu a for a 3 cm contact patch at mu = 0.8), so a foot on one sphere resists turning
+      about the vertical. Same observation layout, action, reward and episodes as v2.
     - v2: OpenSim's Thelen2003 muscles (``physics='thelen'``): elastic tendons, exact activation dynamics; the
       fibre read-outs are the fibre state. Same observation layout, action, reward and episodes as v1.
     - v1: musclewalk's physics (``physics='musclewalk'``): discrete integrator with the muscles' damping and

@@ -11,6 +11,7 @@ from musclewalk.control.optimize import (
     OptimizeConfig,
     env_id_for,
     episode_cost,
+    flat_fraction,
     gait_terms,
     optimize,
     read_log,
@@ -31,7 +32,7 @@ def record(n=400, dt=0.01, speed=1.0, fell=False, horizon=4.0, lean=0.0, effort=
 
 
 def test_env_ids():
-    assert env_id_for("Walk2D") == "musclewalk/Walk2D-v2" and env_id_for("Walk3D") == "musclewalk/Walk3D-v2"
+    assert env_id_for("Walk2D") == "musclewalk/Walk2D-v2" and env_id_for("Walk3D") == "musclewalk/Walk3D-v3"
     assert env_id_for("Walk3D-v2") == "musclewalk/Walk3D-v2"
     assert env_id_for("musclewalk/Walk3D-v1") == "musclewalk/Walk3D-v1"
     with pytest.raises(ValueError, match="--env must be Walk2D, Walk3D"):
@@ -65,6 +66,28 @@ def test_cost_terms_by_hand():
     r = episode_cost(record(n=200, fell=True, lean=0.3), only)
     assert r.cost == pytest.approx(100 * (1.2 - 0.5) + 20 * 0.25, rel=1e-6)
     assert episode_cost(record(), only).cost == pytest.approx(20 * 0.25 + 0.2 * 2.0)  # a walk: unchanged
+
+
+def test_yaw_and_foot_flat_terms_by_hand():
+    base = record()
+    n = len(base.x)
+    yaw = np.r_[0.1, 0.1 + 0.25 * np.sin(np.linspace(0, 2 * np.pi, n - 1))]  # +-0.25 rad about the start
+    # right foot: heel alone 0-99, heel and toes 100-199, toes alone 200-299, off 300-399 -> flat 1/3;
+    # left foot: heel and toes on every step it is loaded (both > 20 N) -> flat 1
+    heel_r = np.r_[np.full(200, 300.0), np.zeros(200)]
+    toe_r = np.r_[np.zeros(100), np.full(200, 300.0), np.full(100, 10.0)]   # 10 N: below SPHERE_LOAD
+    loads = {"heel_r": heel_r, "toe_r": toe_r, "heel_l": np.full(400, 50.0), "toe_l": np.full(400, 25.0)}
+    rec = EpisodeRecord(base.dt, base.horizon_s, False, base.x, base.lean, base.effort, base.grf_r, base.grf_l,
+                        False, base.joints, np.zeros(n), yaw, loads)
+    assert flat_fraction(rec) == pytest.approx((1 / 3 + 1) / 2)
+    cfg = OptimizeConfig(speed=1.0, effort_weight=0, symmetry_weight=0, yaw_weight=4.0, flat_weight=30.0)
+    r = episode_cost(rec, cfg)
+    assert r.yaw == pytest.approx(0.25, abs=1e-3) and r.flat_fraction == pytest.approx(2 / 3)
+    assert r.cost == pytest.approx(4.0 * r.yaw + 30.0 * abs(2 / 3 - 0.4))
+    # not recorded: NaN, charged as 0 flat (the whole 0.4)
+    assert math.isnan(flat_fraction(base))
+    assert episode_cost(base, OptimizeConfig(speed=1.0, effort_weight=0, symmetry_weight=0, flat_weight=10.0)
+                        ).cost == pytest.approx(10.0 * 0.4)
 
 
 def test_gait_terms_against_a_flat_reference():

@@ -13,7 +13,8 @@ from musclewalk.envs import BLOCK_NAMES, ENV_IDS
 
 
 def test_every_version_is_registered():
-    assert set(ENV_IDS) == {f"musclewalk/Walk{d}-v{v}" for d in ("3D", "2D") for v in (0, 1, 2)}
+    assert set(ENV_IDS) == {f"musclewalk/Walk{d}-v{v}" for d in ("3D", "2D") for v in (0, 1, 2)} | {
+        "musclewalk/Walk3D-v3"}
     for i in ENV_IDS:
         assert gym.spec(i).max_episode_steps == 1000
 

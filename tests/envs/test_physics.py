@@ -208,3 +208,61 @@ def test_v2_fibre_readouts_are_the_fibre_state():
                                -d.actuator_force)[0]
     soleus = u.muscles.index("soleus_r")
     assert f[T.FB_LENGTH, soleus] < rigid_length[soleus] - 1e-3  # its long tendon stretches by > 1 mm
+
+
+def test_sphere_loads_sum_to_each_foots_ground_reaction(physics):
+    _walk_a_little(physics, n=40)
+    loads = physics.sphere_loads()
+    names = physics.contact_spheres
+    assert names == ("r_heel", "r_toe1", "r_toe2", "l_heel", "l_toe1", "l_toe2")
+    assert (loads >= 0).all() and loads.sum() > 100.0  # standing on the ground
+    obs, L = physics.observation(), physics.layout
+    for s in "rl":
+        foot = sum(v for n, v in zip(names, loads) if n.startswith(f"{s}_"))
+        assert foot == pytest.approx(obs[L.index(f"foot_{s}_force", "y")], rel=1e-6, abs=1e-6)
+    physics.reset()
+    physics.data.qpos[physics.model.jnt_qposadr[physics.model.joint("pelvis_ty").id]] += 0.5  # lifted: no contact
+    mujoco.mj_forward(physics.model, physics.data)
+    assert not physics.sphere_loads().any()
+
+
+def test_torsional_friction_resists_a_twist_on_one_sphere():
+    """A foot on its heel alone: without torsional friction a yaw torque spins it freely; with 0.02 m it holds
+    until the torque exceeds what friction can give (about mu_t * N)."""
+    import gymnasium as gym
+
+    import musclewalk.envs  # noqa: F401
+    from musclewalk.envs.walk import set_torsional_friction
+
+    spec = mujoco.MjSpec()
+    with pytest.raises(ValueError, match="no colliding sphere"):
+        set_torsional_friction(spec, 0.02)
+    spins = {}
+    for tor, torque in ((0.0, 1.0), (0.02, 1.0), (0.02, 3.0)):
+        env = gym.make("musclewalk/Walk3D-v2", foot_torsional_friction=tor, disable_env_checker=True)
+        m = env.unwrapped.physics.model
+        heel = m.geom("r_heel").id
+        assert m.geom_condim[heel] == (4 if tor else 3) and m.geom_friction[heel][1] == pytest.approx(tor or 0.005)
+        env.close()
+        # a 10 kg ball on a plane, twisted by 1 N m about the vertical: it spins unless mu_t * N (2 N m) holds it
+        ball = mujoco.MjSpec()
+        ball.option.gravity = [0, -9.81, 0]
+        ball.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[1, 1, 0.1], contype=0, conaffinity=1,
+                                quat=[0.7071068, -0.7071068, 0, 0], friction=[0.8, 0.005, 0.0001])
+        b = ball.worldbody.add_body(pos=[0, 0.05, 0])
+        b.add_freejoint()
+        b.add_geom(name="r_heel", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.05, 0, 0], mass=10.0, contype=1,
+                   conaffinity=0, friction=[0.8, 0.005, 0.0001])
+        if tor:
+            set_torsional_friction(ball, tor)
+        bm = ball.compile()
+        bd = mujoco.MjData(bm)
+        for _ in range(400):
+            bd.xfrc_applied[1, 3:] = [0.0, torque, 0.0]
+            mujoco.mj_step(bm, bd)
+        spins[tor, torque] = abs(bd.qvel[4])
+    # free: 1 N m / (0.4 m r^2 = 0.01 kg m^2) for 2 s = 200 rad/s, less the plane's own 5 mm never applied
+    assert spins[0.0, 1.0] > 50.0
+    # held below the limit (mu_t N = 1.96 N m; soft-contact creep only), sliding above it (MuJoCo's pyramid
+    # resists a pure twist somewhat beyond mu_t N: 3 N m leaves ~0.4 N m, ~86 rad/s after 2 s)
+    assert spins[0.02, 1.0] < 1.0 and spins[0.02, 3.0] > 50.0
