@@ -91,6 +91,8 @@ class LegSensors:
         alpha: sagittal leg angle ``phi_hip - phi_knee / 2``; dalpha its rate (rad/s).
         alpha_f: frontal leg angle ``pi / 2 + hip_adduction`` (rad; pi/2 in 2-D).
         f_rf, f_vas, f_gas, f_sol: fibre force / max isometric force (1).
+        foot_height: height of the foot's lower body origin (calcn or toes) above the ground (m; the start rule
+            uses it when no foot is loaded yet).
     """
 
     load: float
@@ -108,6 +110,7 @@ class LegSensors:
     f_vas: float
     f_gas: float
     f_sol: float
+    foot_height: float = 0.0
 
 
 class SensorReader:
@@ -142,7 +145,8 @@ class SensorReader:
             inv = {g: 1.0 / fmax[f"{MUSCLE_GROUPS[g]}_{s}"] for g in fib}
             self._legs[s] = (fy[s], fy["l" if s == "r" else "r"], jp(f"hip_flexion_{s}"), jv(f"hip_flexion_{s}"),
                              jp(f"knee_angle_{s}"), jv(f"knee_angle_{s}"), jp(f"ankle_angle_{s}"),
-                             jp(f"hip_adduction_{s}"), fib, inv)
+                             jp(f"hip_adduction_{s}"), fib, inv,
+                             (layout.index("body_pos", f"calcn_{s}.y"), layout.index("body_pos", f"toes_{s}.y")))
 
     def body(self, obs: NDArray[np.floating]) -> BodySensors:
         yaw = float(obs[self._yaw]) if self.frontal else 0.0
@@ -155,7 +159,7 @@ class SensorReader:
                            -v_right if self.frontal else 0.0)
 
     def leg(self, obs: NDArray[np.floating], side: str) -> LegSensors:
-        fy, fyc, hip, dhip, knee, dknee, ankle, add, fib, inv = self._legs[side]
+        fy, fyc, hip, dhip, knee, dknee, ankle, add, fib, inv, (hc, ht) = self._legs[side]
         load, load_c = float(obs[fy]) / self.body_weight, float(obs[fyc]) / self.body_weight
         phi_hip = math.pi - float(obs[hip])
         phi_knee = math.pi + float(obs[knee])
@@ -166,7 +170,8 @@ class SensorReader:
             alpha=phi_hip - 0.5 * phi_knee, dalpha=-float(obs[dhip]) - 0.5 * dphi_knee,
             alpha_f=0.5 * math.pi + (float(obs[add]) if self.frontal else 0.0),
             f_rf=float(obs[fib["RF"]]) * inv["RF"], f_vas=float(obs[fib["VAS"]]) * inv["VAS"],
-            f_gas=float(obs[fib["GAS"]]) * inv["GAS"], f_sol=float(obs[fib["SOL"]]) * inv["SOL"])
+            f_gas=float(obs[fib["GAS"]]) * inv["GAS"], f_sol=float(obs[fib["SOL"]]) * inv["SOL"],
+            foot_height=min(float(obs[hc]), float(obs[ht])))
 
 
 # -- supraspinal layer -------------------------------------------------------------------------------------
@@ -375,9 +380,8 @@ class ReflexController:
     ``act(obs)`` maps one observation (shape ``(296,)``, the env's layout) to excitations (shape
     ``(n_muscles,)``, float32, actuator order, in [0.01, 1]). The state machine starts at the first ``act``
     after :meth:`reset` from the feet's contact (a loaded foot in stance, the other in the swing sub-phase its
-    posture shows, :meth:`LegPhase.start`); if neither
-    foot carries any load (no contact forces computed yet) both legs start in stance and the supraspinal layer
-    picks the swing leg.
+    posture shows, :meth:`LegPhase.start`); if neither foot carries any load yet (a reset whose contacts have
+    not built up force), the lower foot (by the height of its calcn / toes origin) counts as the loaded one.
 
     Args:
         params: the parameter set (its dimension must match the env's: 3-D needs hip adduction free).
@@ -444,9 +448,9 @@ class ReflexController:
         body = rd.body(obs)
         legs = {s: rd.leg(obs, s) for s in SIDES}
         if not self.phases:
-            unloaded = not (legs["r"].contact or legs["l"].contact)
-            if unloaded:  # no ground forces computed yet: both feet count as loaded
-                legs = {s: replace(legs[s], contact=True, contact_contra=True) for s in SIDES}
+            if not (legs["r"].contact or legs["l"].contact):  # no ground force yet: the lower foot stands
+                low = min(SIDES, key=lambda s: legs[s].foot_height)
+                legs = {s: replace(legs[s], contact=s == low, contact_contra=s != low) for s in SIDES}
             cmd0 = leg_commands(self._p, body, legs)
             self.phases = {s: LegPhase.start(legs[s].contact, legs[s], cmd0[s]) for s in SIDES}
         cmd = leg_commands(self._p, body, legs)

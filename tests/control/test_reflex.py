@@ -194,13 +194,17 @@ def test_excitations_in_actuator_order(env2d):
     L = env2d.unwrapped.observation_layout
     assert obs[L.index("foot_r_force", "y")] > 100 and obs[L.index("foot_l_force", "y")] == 0
     assert ctrl.phases["r"].stance and ctrl.phases["l"].swing
-    # an observation without any ground force (a reset before contacts are computed): both legs start in stance
-    ctrl.reset(env2d)
-    unloaded = obs.copy()
-    unloaded[L["foot_r_force"].slice] = 0
-    unloaded[L["foot_l_force"].slice] = 0
-    ctrl.act(unloaded)
-    assert ctrl.phases["r"].stance and ctrl.phases["l"].stance
+    # an observation without any ground force (contacts not yet loaded): the lower foot stands, the other swings
+    for low, high in (("r", "l"), ("l", "r")):
+        ctrl.reset(env2d)
+        unloaded = obs.copy()
+        unloaded[L["foot_r_force"].slice] = 0
+        unloaded[L["foot_l_force"].slice] = 0
+        for b in ("calcn", "toes"):
+            unloaded[L.index("body_pos", f"{b}_{low}.y")] = 0.02
+            unloaded[L.index("body_pos", f"{b}_{high}.y")] = 0.10
+        ctrl.act(unloaded)
+        assert ctrl.phases[low].stance and ctrl.phases[high].swing
 
 
 def test_nominal_params_take_steps(env2d):
