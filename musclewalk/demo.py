@@ -42,7 +42,7 @@ from musclewalk.motion.mot import table_from_rollout, write_mot
 
 ENV_FOR_MODEL = {"gait14dof22musc": CURRENT_ENV_IDS["Walk3D"], "gait14dof22musc_planar": CURRENT_ENV_IDS["Walk2D"]}
 #: stage 3's walker: the reflex controller tuned for 1.25 m/s on musclewalk/Walk2D-v2 (assets/controllers/README.md)
-WALKER_PARAMS = ASSETS_DIR / "controllers" / "reflex_2d_1.25_v2.json"
+WALKER_PARAMS = ASSETS_DIR / "controllers" / "reflex_2d_1.25_v2_footflat.json"
 
 
 @dataclass(frozen=True)

@@ -599,7 +599,9 @@ def plot_curve(log: Sequence[dict[str, float]], path: str | os.PathLike[str], ti
 
 def _best_params(cfg: OptimizeConfig, st: RunState, command: str | None) -> ReflexParams:
     res = st.best_results
+    found = next((int(r["generation"]) for r in st.log if r["best_cost"] == st.best_cost), st.generation)
     prov = {"optimizer": "CMA-ES (cma)", "command": command, "seed": cfg.seed, "generation": st.generation,
+            "best_generation": found,
             "episodes": st.episodes, "wall_min": round(st.wall_s / 60, 3), "cost": st.best_cost,
             "starts": [dataclasses.asdict(r) for r in res], "config": cfg.to_dict()}
     return ReflexParams(cfg.dimension, np.asarray(st.best_x), cfg.env_id, cfg.env_kwargs, cfg.speed, prov)

@@ -121,6 +121,9 @@ def test_tiny_run_writes_every_artifact(tmp_path):
     assert all(b <= a for a, b in zip([x["best_cost"] for x in log], [x["best_cost"] for x in log][1:]))
     best = ReflexParams.load(run / "best.json")
     assert best.dimension == 2 and best.provenance["seed"] == 0 and best.provenance["generation"] == 3
+    # the generation that found the best: the first whose running best is the final one
+    final = log[-1]["best_cost"]
+    assert best.provenance["best_generation"] == next(x["generation"] for x in log if x["best_cost"] == final)
     assert best.env_kwargs == {"init": "reference", "init_activation": 0.1}
     assert json.loads((run / "config.json").read_text())["popsize"] == 4
     assert (run / "curve.png").stat().st_size > 1000
