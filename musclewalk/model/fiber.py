@@ -22,7 +22,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.model.mjcf_build import MUSCLE_PARAMETERS, MUSCLE_PARAMETERS_PREFIX
+from musclewalk.model.build import MUSCLE_PARAMETERS, MUSCLE_PARAMETERS_PREFIX
 
 FloatArray = NDArray[np.float64]
 
@@ -54,7 +54,7 @@ class MuscleParameters:
 
 
 def muscle_parameters(model: mujoco.MjModel) -> MuscleParameters:
-    """Read the ``opensim_muscle_NAME`` numerics that :mod:`musclewalk.model.mjcf_build` stores per muscle."""
+    """Read the ``opensim_muscle_NAME`` numerics that :mod:`musclewalk.model.build` stores per muscle."""
     names = tuple(model.actuator(i).name for i in range(model.nu))
     rows = []
     for n in names:

@@ -38,7 +38,7 @@ from typing import Any
 
 import mujoco
 
-from musclewalk.model.mjcf_build import (
+from musclewalk.model.build import (
     MUSCLE_PARAMETERS,
     MUSCLE_PARAMETERS_PREFIX,
     THELEN_PARAMETERS,

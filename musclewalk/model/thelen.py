@@ -452,7 +452,7 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
 
 def thelen_parameters(model: object) -> FloatArray:
     """The Thelen parameter table (shape ``(nu, TP_SIZE)``, ``TP_*`` columns) of a model built by
-    :mod:`musclewalk.model.mjcf_build` (its ``opensim_muscle_*`` and ``opensim_thelen_*`` numerics).
+    :mod:`musclewalk.model.build` (its ``opensim_muscle_*`` and ``opensim_thelen_*`` numerics).
 
     Raises:
         KeyError: a muscle has no ``opensim_thelen_NAME`` numeric (a model built before musclewalk stored them:
@@ -460,8 +460,8 @@ def thelen_parameters(model: object) -> FloatArray:
     """
     import mujoco
 
+    from musclewalk.model.build import THELEN_PARAMETERS, THELEN_PARAMETERS_PREFIX
     from musclewalk.model.fiber import muscle_parameters
-    from musclewalk.model.mjcf_build import THELEN_PARAMETERS, THELEN_PARAMETERS_PREFIX
 
     mp = muscle_parameters(model)  # type: ignore[arg-type]
     out = np.zeros((len(mp.names), TP_SIZE))

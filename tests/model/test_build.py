@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from musclewalk.model.assets import MODELS
+from musclewalk.model.build import build_xml, euler_xyz_body_fixed_quat, fit_coupling
 from musclewalk.model.functions import SimmSpline
-from musclewalk.model.mjcf_build import build_xml, euler_xyz_body_fixed_quat, fit_coupling
 
 MUSCLES = ["abd", "add", "hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc",
            "soleus", "tib_ant"]
@@ -79,7 +79,7 @@ def test_coordinate_limit_force_is_a_deadband_spring(model3d):
 
 def test_knee_pivot_follows_the_opensim_tibia_over_the_walking_range(osim3d, model3d):
     """The knee translations folded into a fixed hinge pivot: tibia origin within 1.5 mm over -90..0 deg."""
-    from musclewalk.model.mjcf_build import fit_pivot
+    from musclewalk.model.build import fit_pivot
 
     knee = next(j for j in osim3d.joints if j.name == "knee_r")
     trans = [(np.asarray(ax.axis), ax.function) for ax in knee.spatial_transform

@@ -69,7 +69,7 @@ def test_full_range_reported_and_bounded(model3d):
 def test_a_wrong_conditional_point_rule_is_caught():
     """Dropping every conditional point (a plausible simplification) fails the walking-range check."""
     from musclewalk.model.assets import MODELS
-    from musclewalk.model.mjcf_build import BuildOptions, build_spec
+    from musclewalk.model.build import BuildOptions, build_spec
     from musclewalk.model.osim import read_osim
 
     spec = build_spec(read_osim(MODELS["gait14dof22musc"][1]), BuildOptions(conditional_points="never"))
