@@ -127,6 +127,9 @@ class OptimizeConfig:
         "help": "cost per unit of |foot-flat fraction of stance - 0.4| (heel and toe spheres both loaded; 0: off)"})
     yaw_weight: float = field(default=0.0, metadata={
         "help": "cost per rad of the largest pelvis yaw (heading) excursion from the start (3-D; 0: off)"})
+    frontal_assist: float = field(default=0.0, metadata={
+        "help": "3-D curriculum: the env's virtual frontal-plane assistance (WalkConfig.frontal_assist; 1: nearly "
+                "planar) during the episodes; tune again at 0 before calling the result a walk"})
     fall_survival_only: bool = field(default=False, metadata={
         "help": "a fallen episode costs fall_weight (1.2 - t/T) + the speed term only (no gait-quality terms)"})
     workers: int = field(default=2, metadata={"help": "worker processes (1: evaluate in this process)"})
@@ -148,7 +151,7 @@ class OptimizeConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
-                     "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight"):
+                     "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -174,6 +177,8 @@ class OptimizeConfig:
         kw: dict[str, Any] = {"init": "reference", "init_activation": self.init_activation}
         if self.reference != "overground":  # the env's default; parameter files of overground runs stay as they were
             kw["reference"] = self.reference
+        if self.frontal_assist > 0:
+            kw["frontal_assist"] = self.frontal_assist
         return kw
 
     @property

@@ -68,6 +68,9 @@ class WalkConfig:
         "help": "torsional friction of each foot contact sphere (m: the largest torque about the contact normal "
                 "per newton of normal force, (2/3) mu a for a contact patch of radius a under uniform pressure); "
                 "0: none, MuJoCo condim 3, a foot on one sphere pivots freely (v2 and earlier)"})
+    frontal_assist: float = field(default=0.0, metadata={
+        "help": "training aid (3-D): strength of a virtual spring-damper holding the pelvis level and on heading and "
+                "the hips unadducted (musclewalk.envs.assist; 1: nearly planar); 0: none, as in every registered env"})
     imitation_coordinates: tuple[str, ...] = field(default=IMITATION_COORDINATES, metadata={
         "help": "coordinates the imitation reward tracks"})
     imitation_weight: float = 0.6
@@ -93,7 +96,7 @@ class WalkConfig:
             raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
         check_finite_nonnegative(self, ("imitation_weight", "goal_weight", "effort_weight", "position_weight",
                                         "velocity_weight", "position_scale", "velocity_scale", "goal_scale",
-                                        "reset_noise_scale", "foot_torsional_friction"))
+                                        "reset_noise_scale", "foot_torsional_friction", "frontal_assist"))
         object.__setattr__(self, "imitation_coordinates", tuple(self.imitation_coordinates))
         if self.impairment is not None:
             from musclewalk.model.impairments import load_impairment

@@ -270,6 +270,20 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._steps = 0
         self._last_obs = np.zeros(self._obs_size, dtype=np.float32)
         self._renderer: BodyRenderer | None = None  # created by the first render()
+        self._assist: tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray] | None = None
+        if cfg.frontal_assist > 0:
+            from musclewalk.envs.assist import FRONTAL_ASSIST_GAINS
+
+            missing = [c for c in FRONTAL_ASSIST_GAINS if c not in free]
+            if missing:
+                raise ValueError(f"frontal_assist needs the 3-D model's frontal coordinates; {cfg.model!r} locks "
+                                 f"{missing}")
+            names = list(FRONTAL_ASSIST_GAINS)
+            gains = np.array([FRONTAL_ASSIST_GAINS[c] for c in names])
+            self._assist = (np.array([p.coordinates.index(c) for c in names], dtype=np.intp),
+                            np.array([model.joint(c).dofadr[0] for c in names], dtype=np.intp), gains[:, 0],
+                            gains[:, 1])
+            self._assist_target = np.zeros(len(names))
 
     # -- gymnasium API ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -303,6 +317,9 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._ref_pos = ref_pos[:, self._track_ref]
         self._ref_vel = ref_vel[:, self._track_ref]
         self._steps = 0
+        if self._assist is not None:  # pulled toward 0, and pelvis_rotation toward its heading at the reset
+            q0 = p.coordinate_values()[self._assist[0]]
+            self._assist_target = np.where(np.arange(len(q0)) == 1, q0, 0.0)
         obs = self._observation(p.observation(cfg.absolute_positions))
         self._last_obs = obs
         return obs, {"phase": phase, "time": 0.0, "pelvis_height": p.pelvis_height()}
@@ -313,6 +330,12 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             raise ValueError(f"action must have shape {self._action_shape} (one excitation per muscle), "
                              f"got {a.shape}")
         p = self.physics
+        if self._assist is not None:
+            from musclewalk.envs.assist import assist_forces
+
+            idx, dofs, kp, kd = self._assist
+            p.set_external_at(dofs, assist_forces(p.coordinate_values()[idx], p.coordinate_speeds()[idx],
+                                                  self._assist_target, kp, kd, self.config.frontal_assist))
         blew_up = p.step(a, self.n_substeps)
         self._steps += 1
         obs64 = p.observation(self.config.absolute_positions)

@@ -90,6 +90,13 @@ def test_yaw_and_foot_flat_terms_by_hand():
                         ).cost == pytest.approx(10.0 * 0.4)
 
 
+def test_frontal_assist_reaches_the_env_only_when_set():
+    assert "frontal_assist" not in OptimizeConfig(env="Walk3D").env_kwargs
+    assert OptimizeConfig(env="Walk3D", frontal_assist=0.25).env_kwargs["frontal_assist"] == 0.25
+    with pytest.raises(ValueError, match="frontal_assist must be finite and >= 0"):
+        OptimizeConfig(frontal_assist=-0.1)
+
+
 def test_gait_terms_against_a_flat_reference():
     ref = {j: np.full(101, 10.0) for j in ("hip_flexion", "knee_angle", "ankle_angle")}
     rmse, sf = gait_terms(record(), ref)
