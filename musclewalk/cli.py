@@ -163,8 +163,13 @@ def build_parser() -> argparse.ArgumentParser:
     # inside their handlers only, so that building the parser stays fast.
     from musclewalk.control.commands import add_control_commands
     from musclewalk.datasets.commands import add_see_commands
-    from musclewalk.evaluation.commands import add_act_evaluation_commands, add_compare_command
-    from musclewalk.training.commands import add_act_training_commands
+    from musclewalk.evaluation.commands import (
+        add_act_evaluation_commands,
+        add_compare_command,
+        add_exo_evaluate_command,
+    )
+    from musclewalk.exo.commands import add_exo_commands
+    from musclewalk.training.commands import add_act_training_commands, add_train_parser
 
     see = sub.add_parser("see", help="phase 1, learn to see: observation datasets and encoders")
     add_see_commands(see.add_subparsers(dest="see_command", required=True))
@@ -175,10 +180,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_compare_command(sub)
     control = sub.add_parser("control", help="reflex controller: CMA-ES tuning, runs, gait evaluation")
     add_control_commands(control.add_subparsers(dest="control_command", required=True))
-    from musclewalk.exo.commands import add_exo_commands
-
     exo = sub.add_parser("exo", help="exoskeleton assistance for an impaired wearer: training, evaluation")
-    add_exo_commands(exo.add_subparsers(dest="exo_command", required=True))
+    add_exo_commands(exo.add_subparsers(dest="exo_command", required=True), add_train_parser=add_train_parser,
+                     add_evaluate_command=add_exo_evaluate_command)
     return p
 
 

@@ -5,7 +5,9 @@ One dataclass per job is the single source of its defaults and of its CLI help (
 builds the instance back; :func:`save_config` writes the resolved config next to an artifact.
 
 Reading files back is checked at the boundary: :func:`read_json_object` and :func:`read_npz_arrays` turn a
-missing, truncated or malformed file into a FileNotFoundError / ValueError naming the file and what was expected.
+missing, truncated or malformed file into a FileNotFoundError / ValueError naming the file and what was expected,
+and :func:`dataclass_from_dict` (on :func:`reject_unknown_keys`) is the one way a dict (JSON, keyword arguments)
+becomes a config dataclass: an unknown key is an error naming the source and the keys, a JSON list a tuple.
 
 The atomic writers (:func:`atomic_write_json` and the rest) live in :mod:`musclewalk.atomic_io`; they are
 re-exported here for compatibility.
@@ -21,6 +23,7 @@ import types
 import typing
 import zipfile
 import zlib
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -174,24 +177,47 @@ def read_npz_arrays(path: str | os.PathLike[str], names: tuple[str, ...], expect
             raise ValueError(f"{path}: array data is corrupt or truncated (expected {expected}): {exc}") from exc
 
 
-def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
-    """Read a JSON config for dataclass ``cls``; unknown keys are an error naming them and the file."""
-    path = Path(path)
-    raw = read_json_object(path)
-    names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+def reject_unknown_keys(raw: Mapping[str, Any], valid: Iterable[str], what: str, source: str | None = None, *,
+                        error: type[Exception] = ValueError, hint: str = "") -> None:
+    """Raise ``error`` if ``raw`` has a key outside ``valid``: ``"SOURCE: unknown WHAT field(s) [...]; valid:
+    [...]"`` (``source`` left out when None, ``hint`` appended), for a dict that is split across several
+    dataclasses; one dataclass: :func:`dataclass_from_dict`."""
+    names = set(valid)
     unknown = sorted(set(raw) - names)
     if unknown:
-        raise ValueError(f"{path}: unknown field(s) {unknown} for {cls.__name__}; valid: {sorted(names)}")
+        prefix = f"{source}: " if source else ""
+        raise error(f"{prefix}unknown {what} field(s) {unknown}; valid: {sorted(names)}{hint}")
+
+
+def dataclass_from_dict(cls: type[T], raw: Mapping[str, Any], source: str | None = None, *,
+                        error: type[Exception] = ValueError, hint: str = "") -> T:
+    """``cls(**raw)`` for the dataclass ``cls``, from a JSON object or keyword arguments.
+
+    A key that is not an init field of ``cls`` is ``error`` (ValueError; TypeError where the dict is keyword
+    arguments) naming ``source``, the unknown keys and the valid fields (:func:`reject_unknown_keys`). A list given
+    for a tuple field (``tuple[...]``, optional or not) becomes a tuple: JSON has no tuples. With a ``source``, a
+    TypeError or ValueError raised by ``cls`` itself (its ``__post_init__`` checks) becomes a ValueError naming
+    it; without, it passes through unchanged.
+    """
+    names = [f.name for f in dataclasses.fields(cls) if f.init]  # type: ignore[arg-type]
+    reject_unknown_keys(raw, names, cls.__name__, source, error=error, hint=hint)
     hints = typing.get_type_hints(cls)
-    for k, v in list(raw.items()):
-        if isinstance(v, list) and typing.get_origin(_unwrap_optional(hints.get(k))[0]) is tuple:
-            raw[k] = tuple(v)
+    values = {k: tuple(v) if isinstance(v, list) and typing.get_origin(_unwrap_optional(hints.get(k))[0]) is tuple
+              else v for k, v in raw.items()}
+    if source is None:
+        return cls(**values)
     try:
-        return cls(**raw)
+        return cls(**values)
     except TypeError as exc:  # a value of the wrong type, met by a check in __post_init__
-        raise ValueError(f"{path}: a field has a value of the wrong type for {cls.__name__}: {exc}") from exc
-    except ValueError as exc:  # a value out of range: say which file it came from
-        raise ValueError(f"{path}: {exc}") from exc
+        raise ValueError(f"{source}: a field has a value of the wrong type for {cls.__name__}: {exc}") from exc
+    except ValueError as exc:  # a value out of range: say where it came from
+        raise ValueError(f"{source}: {exc}") from exc
+
+
+def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
+    """Read a JSON config for dataclass ``cls`` (:func:`dataclass_from_dict`): unknown keys, and values of the
+    wrong type or out of range, are errors naming the file."""
+    return dataclass_from_dict(cls, read_json_object(path), str(path))
 
 
 def save_config(config: Any, path: str | os.PathLike[str]) -> Path:

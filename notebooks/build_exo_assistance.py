@@ -29,7 +29,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from IPython.display import Markdown, display
 
-from musclewalk.exo.evaluate import COLOURS, CONDITIONS, cycles_figure, evaluation_markdown
+from musclewalk.evaluation.exo import COLOURS, CONDITIONS, cycles_figure, evaluation_markdown
 
 %matplotlib inline
 

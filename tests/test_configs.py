@@ -6,7 +6,13 @@ import stat
 
 import pytest
 
-from musclewalk.configs import atomic_write_json, atomic_write_text, load_config
+from musclewalk.configs import (
+    atomic_write_json,
+    atomic_write_text,
+    dataclass_from_dict,
+    load_config,
+    reject_unknown_keys,
+)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -28,5 +34,35 @@ def test_load_config_names_unknown_fields_and_file(tmp_path):
     atomic_write_json(tmp_path / "c.json", {"a": 3, "b": ["p", "q"]})
     assert load_config(_Cfg, tmp_path / "c.json") == _Cfg(3, ("p", "q"))
     atomic_write_json(tmp_path / "bad.json", {"a": 3, "zz": 1})
-    with pytest.raises(ValueError, match=r"bad.json: unknown field\(s\) \['zz'\]"):
+    with pytest.raises(ValueError, match=r"bad.json: unknown _Cfg field\(s\) \['zz'\]; valid: \['a', 'b'\]"):
         load_config(_Cfg, tmp_path / "bad.json")
+
+
+@dataclasses.dataclass(frozen=True)
+class _Checked:
+    n: int = 1
+    widths: tuple[int, ...] | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.n, int):
+            raise TypeError(f"n must be an int, got {self.n!r}")
+        if self.n < 1:
+            raise ValueError(f"n must be >= 1, got {self.n}")
+
+
+def test_dataclass_from_dict_is_the_one_dict_to_dataclass():
+    assert dataclass_from_dict(_Checked, {"n": 2, "widths": [3, 4]}) == _Checked(2, (3, 4))  # optional tuple
+    with pytest.raises(ValueError, match=r"^cfg.json: unknown _Checked field\(s\) \['m', 'z'\]; valid: \['n', 'w"):
+        dataclass_from_dict(_Checked, {"z": 1, "m": 2}, "cfg.json")
+    with pytest.raises(TypeError, match=r"^unknown _Checked field\(s\) \['z'\]; valid: .* newer\?$"):
+        dataclass_from_dict(_Checked, {"z": 1}, error=TypeError, hint=" newer?")
+    # with a source, the dataclass's own checks name it; without, they pass through as they are
+    with pytest.raises(ValueError, match=r"^cfg.json: a field has a value of the wrong type for _Checked: n must"):
+        dataclass_from_dict(_Checked, {"n": "x"}, "cfg.json")
+    with pytest.raises(ValueError, match=r"^cfg.json: n must be >= 1"):
+        dataclass_from_dict(_Checked, {"n": 0}, "cfg.json")
+    with pytest.raises(TypeError, match=r"^n must be an int"):
+        dataclass_from_dict(_Checked, {"n": "x"})
+    with pytest.raises(ValueError, match=r"^src: unknown Split field\(s\) \['q'\]"):
+        reject_unknown_keys({"a": 1, "q": 2}, {"a", "b"}, "Split", "src")
+    reject_unknown_keys({"a": 1}, {"a", "b"}, "Split")

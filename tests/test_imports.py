@@ -21,16 +21,8 @@ KNOWN_UP_ARROWS = {
     ("musclewalk.control.gait", "musclewalk.evaluation.rollout"),
     ("musclewalk.control.gait", "musclewalk.evaluation.render"),
     ("musclewalk.control.optimize", "musclewalk.evaluation.metrics"),
-    # reading a trained run folder (training/run.py, floor 3): a trained policy as data collector or wearer
-    ("musclewalk.datasets.policies", "musclewalk.training.run"),
-    ("musclewalk.exo.wearer", "musclewalk.training.run"),
-    ("musclewalk.exo.evaluate", "musclewalk.training.run"),
-    # exo/evaluate.py is an evaluation (floor 4) and exo/commands.py a command (floor 5) living in exo/ (floor 2)
-    ("musclewalk.exo.evaluate", "musclewalk.evaluation.evaluate"),
-    ("musclewalk.exo.evaluate", "musclewalk.evaluation.metrics"),
-    ("musclewalk.exo.evaluate", "musclewalk.evaluation.rollout"),
-    ("musclewalk.exo.evaluate", "musclewalk.evaluation.metabolics"),
-    ("musclewalk.exo.commands", "musclewalk.training.commands"),
+    # the compatibility re-export of the exo evaluation, which moved to evaluation/exo.py
+    ("musclewalk.exo.evaluate", "musclewalk.evaluation.exo"),
 }
 
 
@@ -62,9 +54,14 @@ def test_the_moves_stay_moved():
     below_training = ("model", "motion", "envs", "control", "encoders", "datasets", "exo")
     for path in sorted(p for part in below_training for p in (ROOT / "musclewalk" / part).rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and node.module == "musclewalk.training.run":
-                names = {a.name for a in node.names}
-                assert not names & {"make_env", "ExcitationAction"}, f"{path}:{node.lineno} (use musclewalk.envs.make)"
+            names = ([node.module or ""] if isinstance(node, ast.ImportFrom) else
+                     [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+            # a run folder is read through musclewalk.envs.run_folder, envs are built by musclewalk.envs.make
+            assert not [n for n in names if n.startswith("musclewalk.training")], f"{path}:{node.lineno}"
+    assert not [c for c in found["deferred_circles"] if "musclewalk.training.run" in c]
+    # the exo evaluation is an evaluation; exo's commands are handed training's and evaluation's by the CLI
+    assert {a["source"] for a in found["up_arrows"] if a["source"].startswith("musclewalk.exo.")} <= {
+        "musclewalk.exo.evaluate"}
 
 
 def _package(root: Path, files: dict[str, str]) -> Path:

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from musclewalk.configs import read_json_object
+from musclewalk.configs import read_json_object, reject_unknown_keys
 from musclewalk.datasets.collect import Dataset, load_dataset
 from musclewalk.datasets.preprocess import PreprocessConfig, Preprocessed, preprocess
 
@@ -39,10 +39,7 @@ def read_fit_config(path: str | os.PathLike[str], kind: str) -> tuple[dict[str, 
     raw = read_json_object(p)
     enc_names = encoder_config_fields(kind)
     pre_names = {f.name for f in dataclasses.fields(PreprocessConfig)}
-    unknown = sorted(set(raw) - enc_names - pre_names)
-    if unknown:
-        raise ValueError(f"{p}: unknown field(s) {unknown} for --kind {kind} (encoder fields {sorted(enc_names)}, "
-                         f"pre-processing fields {sorted(pre_names)})")
+    reject_unknown_keys(raw, enc_names | pre_names, f"--kind {kind} encoder or pre-processing", str(p))
     enc, pre = {k: v for k, v in raw.items() if k in enc_names}, {k: v for k, v in raw.items() if k in pre_names}
     for cls, values in ((encoder_class(kind).config_class, enc), (PreprocessConfig, pre)):
         try:

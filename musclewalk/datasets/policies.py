@@ -13,7 +13,7 @@ step, ``describe()`` is its JSON-ready provenance. Three kinds:
 - ``reference`` (:class:`ReferencePD`): excitations from a joint-space PD law tracking the env's reference
   motion (see its docstring for the law).
 - ``sb3:RUN_DIR`` (:class:`SB3Policy`): a saved stable-baselines3 policy, run in the environment of its run
-  (:func:`musclewalk.training.run.load_run`).
+  (:func:`musclewalk.envs.run_folder.load_run`).
 - ``reflex:PARAMS.json`` (:func:`reflex_policy`): the spinal-reflex controller of :mod:`musclewalk.control.reflex`
   with a parameter file, in the env the file names.
 
@@ -210,7 +210,7 @@ class SB3Policy:
     name: str = "sb3"
 
     def __post_init__(self) -> None:
-        from musclewalk.training.run import load_run
+        from musclewalk.envs.run_folder import load_run
 
         if not Path(self.run_dir).is_dir():
             raise FileNotFoundError(f"sb3 policy: run folder {self.run_dir} does not exist")
@@ -239,7 +239,7 @@ class SB3Policy:
     def describe(self) -> dict[str, Any]:
         return {"kind": self.name, "run_dir": str(Path(self.run_dir).resolve()), "model": str(self.run.model_path),
                 "deterministic": self.deterministic, "vecnormalize": self.run.vecnormalize is not None,
-                "action_transform": self.run.config.get("action_transform", "clip")}
+                "action_transform": self.run.action_transform}
 
 
 def reflex_policy(params_path: str, env_kwargs: dict[str, Any] | None = None) -> Any:

@@ -26,8 +26,11 @@ How the widths become ``torch.nn.Linear`` modules (``widths = [n_1, ..., n_N]``)
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass
 from typing import Any, Literal
+
+from musclewalk.configs import dataclass_from_dict
 
 Activation = Literal["elu", "relu"]
 ReconReduction = Literal["sum", "mean"]
@@ -167,10 +170,7 @@ def config_to_dict(cfg: EncoderConfig) -> dict[str, Any]:
     return asdict(cfg)
 
 
-def config_from_dict(cls: type[EncoderConfig], data: dict[str, Any]) -> EncoderConfig:
-    """Rebuild ``cls`` from :func:`config_to_dict` output; unknown keys are an error."""
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise ValueError(f"unknown {cls.__name__} fields {unknown}; artifact written by a newer musclewalk?")
-    return cls(**data)
+def config_from_dict(cls: type[EncoderConfig], data: Mapping[str, Any]) -> EncoderConfig:
+    """Rebuild ``cls`` from :func:`config_to_dict` output; unknown keys are an error
+    (:func:`musclewalk.configs.dataclass_from_dict`)."""
+    return dataclass_from_dict(cls, data, hint=" (an artifact written by a newer musclewalk?)")

@@ -1,4 +1,4 @@
-"""``musclewalk act evaluate``, ``musclewalk act render`` and ``musclewalk compare``.
+"""``musclewalk act evaluate``, ``musclewalk act render``, ``musclewalk compare`` and ``musclewalk exo evaluate``.
 
 Heavy packages (SB3, torch, matplotlib, mujoco) are imported inside the handlers only.
 """
@@ -38,6 +38,16 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     path = compare_runs(a.runs, a.out, episodes=a.episodes, max_steps=a.max_steps)
     print(path.read_text())
     print(f"report written to {path}")
+    return 0
+
+
+def _cmd_exo_evaluate(a: argparse.Namespace) -> int:
+    from musclewalk.evaluation.exo import EVALUATION_MD, exo_evaluate
+
+    path = exo_evaluate(a.run, a.wearer, episodes=a.episodes, seconds=a.seconds, out=a.out, seed=a.seed,
+                        checkpoint=a.checkpoint, phases=a.phases, random_phases=a.random_phases)
+    print(path.with_name(EVALUATION_MD).read_text())
+    print(f"written: {path}")
     return 0
 
 
@@ -87,3 +97,20 @@ def add_compare_command(sub: argparse._SubParsersAction) -> None:  # type: ignor
                    help="episodes for a RUN that has no evaluation yet (default: 1)")
     c.add_argument("--max-steps", type=_positive_int, help="cap those episodes at this many steps")
     c.set_defaults(func=_cmd_compare)
+
+
+def add_exo_evaluate_command(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Register ``exo evaluate`` (:mod:`musclewalk.evaluation.exo`) in the ``exo`` group's ``sub``."""
+    e = sub.add_parser("evaluate", help="healthy unassisted vs impaired unassisted vs impaired assisted")
+    e.add_argument("run", help="an exo train run folder")
+    e.add_argument("--wearer", default=None, help="impairment profile (stroke_r, stroke_l, elderly, "
+                   "slow_activation), a JSON profile, or 'healthy' (none); default: the run's own")
+    e.add_argument("--episodes", type=int, default=5, help="episodes per condition (default 5)")
+    e.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
+    e.add_argument("--seed", type=int, default=0, help="first reset seed (default 0)")
+    e.add_argument("--phases", type=float, nargs="+", default=None,
+                   help="start phase of each episode (default: evenly spaced, i / episodes)")
+    e.add_argument("--random-phases", action="store_true", help="a random start phase per reset seed instead")
+    e.add_argument("--checkpoint", default=None, help="a checkpoint of the run instead of its final model")
+    e.add_argument("--out", default=None, help="output folder (default RUN/exo_eval_PROFILE)")
+    e.set_defaults(func=_cmd_exo_evaluate)

@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_bytes, atomic_write_text
+from musclewalk.envs.run_folder import CONFIG_FILE
 from musclewalk.evaluation.evaluate import EVALUATION_FILE, evaluate_run, load_evaluation, load_rollouts
 from musclewalk.evaluation.metrics import (
     REFERENCE_STANCE_FRACTION,
@@ -162,10 +163,10 @@ def resolve_run(path: str | os.PathLike[str], out: Path, episodes: int, max_step
     p = Path(path)
     if (p / EVALUATION_FILE).is_file():
         ev = load_evaluation(p)
-    elif (p / "config.json").is_file():
+    elif (p / CONFIG_FILE).is_file():
         ev = load_evaluation(evaluate_run(p, episodes, out=out / "evaluations" / p.name, max_steps=max_steps))
     else:
-        raise FileNotFoundError(f"{p} holds neither {EVALUATION_FILE} nor a run's config.json")
+        raise FileNotFoundError(f"{p} holds neither {EVALUATION_FILE} nor a run's {CONFIG_FILE}")
     run_dir = Path(ev.get("run_dir", p))
     return RunResult(ev, load_rollouts(ev), str(ev.get("label", "PPO")), run_dir if run_dir.is_dir() else p)
 

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
+from musclewalk.envs.run_folder import RunConfig, load_run, read_run_config
 from musclewalk.evaluation.metrics import (
     DISPLACEMENTS,
     TABLE_MUSCLES,
@@ -62,37 +63,16 @@ DEFINITIONS: dict[str, str] = {
 WALK_SPEED_M_S, WALK_DURATION_S = (1.0, 1.4), 10.0
 
 
-def run_label(run_dir: str | os.PathLike[str], config: dict[str, Any] | None = None) -> str:
-    """The run's variant: ``"AE"``, ``"VAE"``, ``"PCA"`` (its encoder kind) or ``"PPO"`` (raw observations).
-
-    Read from ``RUN/encoder/artifact.json`` (``kind``), else the config's ``encoder`` (null, a kind, a dict with
-    ``kind``, or an artifact folder), else ``encoder_kind``.
-    """
-    run = Path(run_dir)
-    if config is None:
-        path = run / "config.json"
-        config = json.loads(path.read_text()) if path.is_file() else {}
-    art = run / "encoder" / "artifact.json"
-    kind: Any = None
-    if art.is_file():
-        kind = json.loads(art.read_text()).get("kind")
-    if kind is None:
-        enc = config.get("encoder")
-        if isinstance(enc, dict):
-            kind = enc.get("kind") or enc.get("type")
-        elif isinstance(enc, str) and enc:
-            p = Path(enc)
-            if not p.is_absolute() and not p.exists():
-                p = run / enc
-            meta = p / "artifact.json"
-            kind = json.loads(meta.read_text()).get("kind") if meta.is_file() else enc
-    if kind is None:
-        kind = config.get("encoder_kind")
-    label = "PPO" if not kind else str(kind).upper()
-    reward = config.get("reward", "imitation")
-    if reward == "amp":
+def run_label(run: RunConfig | str | os.PathLike[str]) -> str:
+    """The run's variant: ``"AE"``, ``"VAE"``, ``"PCA"`` (the kind of its encoder, ``RUN/encoder``) or ``"PPO"``
+    (raw observations), followed by its reward where that is not imitation (``"AMP"``, ``"AE-AMP"``,
+    ``"PPO (goal only)"``). ``run``: a run folder's typed config, or the folder
+    (:func:`musclewalk.envs.run_folder.read_run_config`)."""
+    config = run if isinstance(run, RunConfig) else read_run_config(run)
+    label = "PPO" if config.encoder is None else config.encoder.kind.upper()
+    if config.reward == "amp":
         return "AMP" if label == "PPO" else f"{label}-AMP"
-    if reward == "goal":
+    if config.reward == "goal":
         return f"{label} (goal only)"
     return label
 
@@ -166,15 +146,13 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
                  grf_threshold: float = 50.0) -> Path:
     """Evaluate ``run_dir``'s policy deterministically on ``episodes`` episodes (reset seeds ``seed + i``) and
     write the evaluation (see the module docstring); returns the path of ``evaluation.json``."""
-    from musclewalk.training.run import load_run
-
     if episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
     run = load_run(run_dir, checkpoint)
     out_dir = Path(out) if out is not None else Path(run_dir)
     (out_dir / ROLLOUT_DIR).mkdir(parents=True, exist_ok=True)
     env = make_run_env(run)
-    label = run_label(run_dir, run.config)
+    label = run_label(run.config)
     eps = []
     try:
         for i in range(episodes):
@@ -190,7 +168,7 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
         env.close()
     result: dict[str, Any] = {
         "run_dir": portable_path(run_dir), "label": label, "model_path": portable_path(run.model_path),
-        "env_id": run.env_id, "env_kwargs": run.env_kwargs, "max_episode_steps": run.config.get("max_episode_steps"),
+        "env_id": run.env_id, "env_kwargs": run.env_kwargs, "max_episode_steps": run.config.max_episode_steps,
         "seed": seed, "control_dt_s": dt,
         "deterministic": True, "grf_threshold_N": grf_threshold, "table_muscles": list(TABLE_MUSCLES),
         "reward_terms": list(REWARD_TERMS), "definitions": DEFINITIONS,

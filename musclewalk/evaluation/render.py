@@ -73,8 +73,8 @@ def render_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], *, 
                seed: int = 0, max_steps: int | None = None, every: int = 4) -> Path:
     """Render one deterministic episode of ``run_dir``'s policy (reset seed ``seed``), keeping every ``every``-th
     control step (``every`` 4 at control_dt 0.01 s: 25 frames per s of simulated time, real-time playback)."""
+    from musclewalk.envs.run_folder import load_run
     from musclewalk.evaluation.rollout import make_run_env, record_episode
-    from musclewalk.training.run import load_run
 
     if every < 1:
         raise ValueError(f"--every must be >= 1, got {every}")

@@ -153,11 +153,9 @@ Policy = Callable[[np.ndarray], np.ndarray]
 
 
 def make_run_env(run: Any, **kw: Any) -> Any:
-    """The env of a :class:`~musclewalk.training.run.LoadedRun` with the episode limit it was trained with
-    (``max_episode_steps`` of the run config, when there is one; else the env's registered limit)."""
-    limit = run.config.get("max_episode_steps")
-    if limit is not None and "max_episode_steps" not in kw:
-        kw["max_episode_steps"] = int(limit)
+    """The env of a :class:`~musclewalk.envs.run_folder.LoadedRun` with the episode limit it was trained with
+    (``max_episode_steps`` of the run config) unless ``kw`` gives one."""
+    kw.setdefault("max_episode_steps", run.config.max_episode_steps)
     return run.make_env(**kw)
 
 

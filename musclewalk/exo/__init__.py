@@ -3,8 +3,11 @@
 - :mod:`musclewalk.exo.wearer`: the wearer's own controller (the reflex walker) and its healthy effort.
 - :mod:`musclewalk.exo.env`: ``musclewalk/ExoWalk2D-v0`` / ``ExoWalk3D-v0`` (:class:`ExoWalkEnv`): the action is
   the exoskeleton's torques, the wearer walks with its own controller inside the env.
-- :mod:`musclewalk.exo.evaluate`: healthy unassisted vs impaired unassisted vs impaired assisted, side by side.
-- :mod:`musclewalk.exo.commands`: ``musclewalk exo train`` / ``musclewalk exo evaluate``.
+- :mod:`musclewalk.exo.commands`: the ``musclewalk exo`` group (``exo train`` / ``exo evaluate``), given the
+  training and evaluation commands by the CLI.
+
+The evaluation, healthy unassisted vs impaired unassisted vs impaired assisted side by side, is
+:mod:`musclewalk.evaluation.exo` (``musclewalk.exo.evaluate`` re-exports it for compatibility).
 
 The device and impairment models live in :mod:`musclewalk.model.devices` and :mod:`musclewalk.model.impairments`.
 """

@@ -19,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from musclewalk.configs import check_finite_nonnegative
+from musclewalk.configs import check_finite_nonnegative, reject_unknown_keys
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
 from musclewalk.envs.walk import WalkEnv
@@ -78,9 +78,7 @@ class ExoConfig:
         ``env_kwargs``, then :data:`WEARER_DEFAULTS`, then these), naming any unknown one."""
         own = {f.name for f in dataclasses.fields(cls)} - {"walk"}
         walk_names = {f.name for f in dataclasses.fields(WalkConfig)}
-        unknown = sorted(set(kwargs) - own - walk_names)
-        if unknown:
-            raise TypeError(f"unknown ExoWalk field(s) {unknown}; valid: {sorted(own | walk_names)}")
+        reject_unknown_keys(kwargs, own | walk_names, "ExoWalk", error=TypeError)
         mine = {k: v for k, v in kwargs.items() if k in own}
         wearer = mine.get("wearer", cls.wearer)
         trained = wearer_env_defaults(wearer)  # names a bad spec

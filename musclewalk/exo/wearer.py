@@ -69,16 +69,16 @@ class PolicyWearer:
     name = "sb3"
 
     def __init__(self, run_dir: str) -> None:
-        from musclewalk.training.run import load_run
+        from musclewalk.envs.run_folder import load_run
 
         if not Path(run_dir).is_dir():
             raise FileNotFoundError(f"wearer sb3:{run_dir}: no such run folder")
         self.run = load_run(run_dir)
-        self.transform = str(self.run.config.get("action_transform", "clip"))
+        self.transform = self.run.action_transform
 
     def reset(self, env: Any, rng: Any = None) -> None:
         size = env.unwrapped.observation_layout.size
-        want = self.run.model.observation_space.shape[0]
+        want = self.run.observation_size
         if size != want:
             raise ValueError(f"wearer sb3:{self.run.run_dir} was trained on {want}-dim observations; the wearer's "
                              f"env gives {size} (phase_observation must match the run's env_kwargs)")
@@ -107,13 +107,13 @@ def wearer_env_defaults(spec: str) -> dict[str, Any]:
     kind, rest = split_wearer(spec)
     if kind == "sb3":
         import musclewalk.envs as envs
-        from musclewalk.training.run import read_config
+        from musclewalk.envs.run_folder import read_run_config
 
-        cfg = read_config(rest)
-        env_id = str(cfg["env_id"])
-        if env_id not in envs.ENV_IDS:
-            raise ValueError(f"wearer sb3:{rest}: trained on {env_id}, not a walking env ({', '.join(envs.ENV_IDS)})")
-        return {**envs.ENV_IDS[env_id], **dict(cfg.get("env_kwargs") or {})}
+        cfg = read_run_config(rest)
+        if cfg.env_id not in envs.ENV_IDS:
+            raise ValueError(f"wearer sb3:{rest}: trained on {cfg.env_id}, not a walking env "
+                             f"({', '.join(envs.ENV_IDS)})")
+        return {**envs.ENV_IDS[cfg.env_id], **cfg.env_kwargs}
     from musclewalk.control.params import ReflexParams
 
     return dict(ReflexParams.load(controller_file(rest)).env_kwargs)

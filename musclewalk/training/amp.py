@@ -47,6 +47,7 @@ import dataclasses
 import io
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -61,6 +62,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 from torch import nn
 
 from musclewalk.atomic_io import atomic_write_bytes
+from musclewalk.configs import dataclass_from_dict
 from musclewalk.training.amp_features import (
     AMPFeatureMap,
     amp_features,
@@ -135,12 +137,10 @@ class AMPConfig:
         return d
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> AMPConfig:
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(d) - names)
-        if unknown:
-            raise TypeError(f"unknown AMPConfig field(s) {unknown}; valid: {sorted(names)}")
-        return cls(**d)
+    def from_dict(cls, d: Mapping[str, Any]) -> AMPConfig:
+        """From keyword arguments (``reward_kwargs``, a saved state's config): an unknown field is a TypeError
+        naming it, a list for ``hidden_sizes`` a tuple (:func:`musclewalk.configs.dataclass_from_dict`)."""
+        return dataclass_from_dict(cls, d, error=TypeError)
 
 
 # -- discriminator ---------------------------------------------------------------------------------------------
@@ -468,8 +468,7 @@ class AMP:
         """An AMP restored from :meth:`save` (its saved config and reference unless ``config`` overrides the
         config: e.g. other reward weights; the network shape must match)."""
         sd = torch.load(path, map_location="cpu", weights_only=True)
-        cfg = config if config is not None else AMPConfig.from_dict(
-            {**sd["config"], "hidden_sizes": tuple(sd["config"]["hidden_sizes"])})
+        cfg = config if config is not None else AMPConfig.from_dict(sd["config"])
         names = sd.get("feature_names")
         amp = cls(cfg, sd["reference"].numpy(), tuple(names) if names is not None else None, seed)
         amp.load_state_dict(sd)

@@ -27,11 +27,8 @@ def reward_plugin(config: TrainConfig, run_dir: Path, resume_from: Path | None) 
         amp_checkpoint_for,
     )
 
-    kw = dict(config.reward_kwargs)
-    if isinstance(kw.get("hidden_sizes"), list):
-        kw["hidden_sizes"] = tuple(kw["hidden_sizes"])
     try:
-        amp_cfg = AMPConfig.from_dict(kw)
+        amp_cfg = AMPConfig.from_dict(config.reward_kwargs)  # a JSON list of hidden_sizes becomes a tuple
     except TypeError as exc:
         raise ValueError(f"reward_kwargs: {exc}") from exc
     saved = None if resume_from is None else amp_checkpoint_for(resume_from)

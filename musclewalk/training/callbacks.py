@@ -12,7 +12,7 @@ from typing import IO, Any
 from stable_baselines3.common.callbacks import BaseCallback
 
 from musclewalk.atomic_io import atomic_write
-from musclewalk.training.run import CHECKPOINT_DIR, checkpoints, vecnormalize_for
+from musclewalk.envs.run_folder import CHECKPOINT_DIR, checkpoints, vecnormalize_for
 from musclewalk.training.vec import REWARD_TERMS, TermMeans
 
 

@@ -94,7 +94,7 @@ def add_train_parser(sub: argparse._SubParsersAction, name: str, help: str, desc
     t = sub.add_parser(name, help=help, description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     t.set_defaults(default_preset=default_preset)
     env_default = PRESETS[default_preset].get("env_id", TrainConfig.env_id)
-    t.add_argument("--out", help="run folder to create (see musclewalk.training.run)")
+    t.add_argument("--out", help="run folder to create (see musclewalk.envs.run_folder)")
     t.add_argument("--config", help="JSON file of TrainConfig fields (overridden by the options below)")
     t.add_argument("--resume", metavar="RUN", help="continue RUN from its latest checkpoint")
     t.add_argument("--env", "--env-id", dest="env_id", default=argparse.SUPPRESS,

@@ -255,21 +255,10 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], *, source: str = "config") -> TrainConfig:
         """Build from a dict (e.g. ``RUN/config.json``); an unknown or ill-typed field is a ``ValueError`` naming
-        the field and ``source``."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(data) - names)
-        if unknown:
-            raise ValueError(f"{source}: unknown field(s) {unknown} for TrainConfig; valid: {sorted(names)}")
-        hints = typing.get_type_hints(cls)
-        values = {}
-        for k, v in data.items():
-            if isinstance(v, list) and typing.get_origin(hints[k]) is tuple:
-                v = tuple(v)
-            values[k] = v
-        try:
-            return cls(**values)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{source}: {exc}") from exc
+        the field and ``source`` (:func:`musclewalk.configs.dataclass_from_dict`)."""
+        from musclewalk.configs import dataclass_from_dict
+
+        return dataclass_from_dict(cls, data, source)
 
 
 def load_train_config(path: str | os.PathLike[str]) -> TrainConfig:

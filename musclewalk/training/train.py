@@ -1,4 +1,5 @@
-"""Phase 2 training: SB3 PPO on a walking env, writing a self-contained run folder (see :mod:`.run`).
+"""Phase 2 training: SB3 PPO on a walking env, writing a self-contained run folder (see
+:mod:`musclewalk.envs.run_folder`).
 
     from musclewalk.training.config import TrainConfig
     from musclewalk.training.train import train, resume
@@ -24,9 +25,7 @@ from typing import Any
 
 from musclewalk.atomic_io import atomic_write_dir, atomic_write_json
 from musclewalk.envs.make import make_env
-from musclewalk.threads import torch_threads
-from musclewalk.training.config import TrainConfig, policy_kwargs
-from musclewalk.training.run import (
+from musclewalk.envs.run_folder import (
     CHECKPOINT_DIR,
     CONFIG_FILE,
     ENCODER_DIR,
@@ -34,9 +33,13 @@ from musclewalk.training.run import (
     MONITOR_DIR,
     TENSORBOARD_DIR,
     VERSIONS_FILE,
+    check_model_file,
     checkpoints,
     vecnormalize_for,
 )
+from musclewalk.threads import torch_threads
+from musclewalk.training.config import TrainConfig, policy_kwargs
+from musclewalk.training.run import read_train_config
 from musclewalk.training.vec import RewardPlugin, build_training_env, reward_plugin
 
 TB_LOG_NAME = "PPO"
@@ -308,11 +311,8 @@ def resume(run_dir: str | os.PathLike[str], total_timesteps: int | None = None) 
     A run killed before its first checkpoint starts again from scratch with its config. Monitor CSVs of the
     continued part go to ``monitor/resume<steps>_<i>.monitor.csv``; TensorBoard continues the same log.
     """
-    from musclewalk.training.run import read_config
-
     run = Path(run_dir)
-    cfg = TrainConfig.from_dict(read_config(run), source=str(run / CONFIG_FILE))
-    with torch_threads(cfg.torch_threads):
+    with torch_threads(read_train_config(run).torch_threads):
         return _resume(run, total_timesteps)
 
 
@@ -320,11 +320,10 @@ def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> Tra
     from stable_baselines3.common.utils import set_random_seed
 
     from musclewalk.training.callbacks import remove_temp_files
-    from musclewalk.training.run import read_config
 
     t0 = time.perf_counter()
     run = Path(run_dir)
-    cfg = TrainConfig.from_dict(read_config(run), source=str(run / CONFIG_FILE))
+    cfg = read_train_config(run)
     if total_timesteps is not None and total_timesteps != cfg.total_timesteps:
         cfg = TrainConfig.from_dict({**cfg.to_dict(), "total_timesteps": int(total_timesteps)},
                                     source="--total-timesteps")
@@ -356,10 +355,8 @@ def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> Tra
 
 def saved_timesteps(path: str | os.PathLike[str]) -> int:
     """``num_timesteps`` of a saved SB3 model, read from the zip's ``data`` JSON (no model is built), after
-    checking the file (:func:`musclewalk.training.run.check_model_file`: a truncated or corrupt checkpoint is an
-    error naming it)."""
-    from musclewalk.training.run import check_model_file
-
+    checking the file (:func:`musclewalk.envs.run_folder.check_model_file`: a truncated or corrupt checkpoint is
+    an error naming it)."""
     return check_model_file(path)
 
 

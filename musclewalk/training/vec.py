@@ -29,9 +29,9 @@ import gymnasium as gym
 import numpy as np
 
 from musclewalk.envs.make import make_env
+from musclewalk.envs.run_folder import MONITOR_DIR
 from musclewalk.envs.walk import WalkEnv
 from musclewalk.training.config import TrainConfig
-from musclewalk.training.run import MONITOR_DIR
 
 #: Per-step reward terms of ``WalkEnv``'s info (the env publishes them), logged to TensorBoard
 #: (``reward_terms/<name>``) and, as episode means, to the Monitor CSV (``ep_<name>`` columns).
@@ -174,7 +174,7 @@ def wrap_normalization(venv: Any, config: TrainConfig, stats: str | os.PathLike[
     from stable_baselines3.common.vec_env import VecNormalize
 
     if stats is not None:
-        from musclewalk.training.run import load_vecnormalize
+        from musclewalk.envs.run_folder import load_vecnormalize
 
         vn = load_vecnormalize(stats, venv)
         vn.training = True

@@ -95,16 +95,13 @@ def test_bad_input_errors_name_file_and_field(tiny_dataset, tmp_path):
 
 
 def test_walk2d_and_sb3_policy(tmp_path):
-    from stable_baselines3 import PPO
+    from musclewalk.training.config import TrainConfig
+    from musclewalk.training.train import train
 
-    from musclewalk.configs import atomic_write_json
-    from musclewalk.envs.make import make_env
-
-    run = tmp_path / "run"
-    run.mkdir()
-    env = make_env("musclewalk/Walk2D-v1", {"init": "reference"})
-    PPO("MlpPolicy", env, n_steps=8, batch_size=8, device="cpu").save(run / "model.zip")
-    atomic_write_json(run / "config.json", {"env_id": "musclewalk/Walk2D-v1", "env_kwargs": {"init": "reference"}})
+    run = train(TrainConfig.from_dict({  # a run folder as act train writes it: one rollout of 8 steps
+        "env_id": "musclewalk/Walk2D-v1", "env_kwargs": {"init": "reference"}, "n_envs": 1, "n_steps": 8,
+        "batch_size": 8, "n_epochs": 1, "total_timesteps": 8, "pi_layers": [16], "vf_layers": [16],
+        "checkpoint_freq": 10**6, "progress_bar": False}), tmp_path / "run").run_dir
     cfg = CollectConfig(policy=f"sb3:{run}", episodes=2, max_episode_steps=15, progress=False)
     collect(cfg, tmp_path / "ds")
     ds = load_dataset(tmp_path / "ds")

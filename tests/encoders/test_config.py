@@ -70,5 +70,5 @@ def test_make_encoder_config_checks():
         make_encoder("ae", VAEConfig())
     with pytest.raises(ValueError, match="unknown encoder kind"):
         make_encoder("gan")
-    with pytest.raises(ValueError, match="unknown AEConfig fields"):
+    with pytest.raises(ValueError, match=r"unknown AEConfig field\(s\) \['betta'\]"):
         make_encoder("ae", {"betta": 1.0})

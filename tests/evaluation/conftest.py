@@ -1,44 +1,39 @@
-"""Tiny run folders per the contract of musclewalk.training.run (built here until the trainer lands)."""
+"""Tiny run folders written by the trainer itself (``musclewalk.training.train.train``), so that evaluation reads
+exactly what ``act train`` writes (musclewalk.envs.run_folder): a raw-observation run and one on a frozen AE."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 ENV_ID = "musclewalk/Walk3D-v1"
 ENV_KWARGS: dict[str, Any] = {"init": "reference"}
 MAX_EPISODE_STEPS = 40
+#: 2 rollouts of 32 steps on one env, small MLPs, no checkpoint: a couple of seconds.
+TINY: dict[str, Any] = {"env_id": ENV_ID, "env_kwargs": ENV_KWARGS, "max_episode_steps": MAX_EPISODE_STEPS,
+                        "n_envs": 1, "n_steps": 32, "batch_size": 32, "n_epochs": 1, "total_timesteps": 64,
+                        "pi_layers": [16], "vf_layers": [16], "checkpoint_freq": 10**6, "progress_bar": False}
 
 
-def make_tiny_run(run_dir: Path, encoder: Any = None, seed: int = 0, total_timesteps: int = 64) -> Path:
-    """Train a tiny SB3 PPO on make_env(...) and save model.zip, config.json and a Monitor CSV."""
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.monitor import Monitor
-    from stable_baselines3.common.vec_env import DummyVecEnv
+def make_tiny_run(run_dir: Path, encoder: str | None = None, seed: int = 0) -> Path:
+    """``act train`` of :data:`TINY` into ``run_dir`` (``encoder``: a frozen encoder artifact); returns the run."""
+    from musclewalk.training.config import TrainConfig
+    from musclewalk.training.train import train
 
-    from musclewalk.envs.make import make_env
-    from musclewalk.training.run import MONITOR_DIR
+    return train(TrainConfig.from_dict({**TINY, "encoder": encoder, "seed": seed}), run_dir).run_dir
 
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / MONITOR_DIR).mkdir(exist_ok=True)
 
-    def env_fn() -> Any:
-        env = make_env(ENV_ID, ENV_KWARGS, max_episode_steps=MAX_EPISODE_STEPS, action_transform="clip")
-        return Monitor(env, str(run_dir / MONITOR_DIR / "0"))
+def tiny_ae(path: Path) -> Path:
+    """A tiny autoencoder artifact (8-dim code, one epoch) on random observations of the env's size."""
+    from musclewalk.encoders import make_encoder
 
-    venv = DummyVecEnv([env_fn])
-    model = PPO("MlpPolicy", venv, n_steps=32, batch_size=32, n_epochs=1, seed=seed, device="cpu",
-                policy_kwargs={"net_arch": [16]})
-    model.learn(total_timesteps)
-    model.save(run_dir / "model.zip")
-    venv.close()
-    config = {"env_id": ENV_ID, "env_kwargs": ENV_KWARGS, "action_transform": "clip", "encoder": encoder,
-              "max_episode_steps": MAX_EPISODE_STEPS, "seed": seed, "total_timesteps": total_timesteps}
-    (run_dir / "config.json").write_text(json.dumps(config, indent=2))
-    return run_dir
+    rng = np.random.default_rng(0)
+    x = (rng.normal(size=(200, 296)) * rng.uniform(0.1, 10.0, 296)).astype(np.float32)
+    enc = make_encoder("ae", {"latent_dim": 8, "n_layers": 2, "epochs": 1, "batch_size": 100})
+    return enc.fit(x, x[:50]).save(path)
 
 
 @pytest.fixture(scope="session")
@@ -48,5 +43,5 @@ def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="session")
 def tiny_run_ae(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    # labelled AE through the config (the policy itself reads raw observations: only the label is tested)
-    return make_tiny_run(tmp_path_factory.mktemp("runs") / "ae", encoder={"kind": "ae"}, seed=1)
+    root = tmp_path_factory.mktemp("runs")
+    return make_tiny_run(root / "ae", encoder=str(tiny_ae(root / "ae8")), seed=1)

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from musclewalk.cli import main
+from musclewalk.envs.run_folder import read_run_config
 from musclewalk.evaluation.evaluate import load_evaluation, load_rollouts, run_label
 from musclewalk.evaluation.rollout import Rollout, record_episode
 from musclewalk.motion.mot import read_mot
@@ -74,13 +77,24 @@ def test_evaluate_end_to_end(tiny_run: Path, tmp_path: Path, capsys: pytest.Capt
     np.testing.assert_array_equal(load_rollouts(load_evaluation(out2))[0].coordinates, r.coordinates)
 
 
-def test_run_labels(tmp_path: Path) -> None:
-    assert run_label(tmp_path, {"encoder": None}) == "PPO"
-    assert run_label(tmp_path, {"encoder": {"kind": "vae", "latent_dim": 16}}) == "VAE"
-    assert run_label(tmp_path, {"encoder": "pca"}) == "PCA"
-    (tmp_path / "encoder").mkdir()
-    (tmp_path / "encoder" / "artifact.json").write_text(json.dumps({"kind": "ae"}))
-    assert run_label(tmp_path, {"encoder": "somewhere/else"}) == "AE"
+def test_run_labels(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> None:
+    """The label is the kind of the run's encoder copy (RUN/encoder) and its reward, from what act train writes."""
+    raw, ae = read_run_config(tiny_run), read_run_config(tiny_run_ae)
+    assert raw.encoder is None and run_label(tiny_run) == run_label(raw) == "PPO"
+    assert ae.encoder is not None and ae.encoder.kind == "ae" and ae.encoder.path == tiny_run_ae / "encoder"
+    assert run_label(tiny_run_ae) == "AE"
+    assert run_label(dataclasses.replace(raw, reward="amp")) == "AMP"
+    assert run_label(dataclasses.replace(ae, reward="amp")) == "AE-AMP"
+    assert run_label(dataclasses.replace(raw, reward="goal")) == "PPO (goal only)"
+    # the run's own copy, never the artifact its config records: without the copy, an error naming it
+    moved = Path(shutil.copytree(tiny_run_ae, tmp_path / "ae"))
+    shutil.rmtree(moved / "encoder")
+    with pytest.raises(FileNotFoundError, match=r"encoder is missing: .*config\.json names the encoder"):
+        run_label(moved)
+    (moved / "encoder").mkdir()
+    (moved / "encoder" / "artifact.json").write_text(json.dumps({"format": 1}))
+    with pytest.raises(ValueError, match=r"artifact\.json: field 'kind' is None"):
+        run_label(moved)
 
 
 def test_evaluate_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -117,11 +117,3 @@ def test_stance_fraction_and_step_symmetry_hand_values():
     # left at 0.4, 1.4: right step (left -> right) 0.6 s, left step (right -> left) 0.4 s: 2 * 0.2 / 1.0
     assert step_symmetry_index([0.0, 1.0, 2.0], [0.4, 1.4]) == pytest.approx(0.4)
     assert np.isnan(step_symmetry_index([0.0, 1.0], []))
-
-
-def test_run_labels_name_the_reward():
-    from musclewalk.evaluation.evaluate import run_label
-
-    assert run_label("/nonexistent", {"encoder": None, "reward": "amp"}) == "AMP"
-    assert run_label("/nonexistent", {"encoder": "vae", "reward": "imitation"}) == "VAE"
-    assert run_label("/nonexistent", {"encoder": None, "reward": "goal"}) == "PPO (goal only)"

@@ -67,7 +67,7 @@ def test_exo_notebook_executes(tmp_path, monkeypatch):
     import nbformat
     from nbclient import NotebookClient
 
-    from musclewalk.exo.evaluate import exo_evaluate
+    from musclewalk.evaluation.exo import exo_evaluate
 
     run = tmp_path / "exo"
     assert main(["exo", "train", "--out", str(run), "--n-envs", "1", "--n-steps", "32", "--batch-size", "32",

@@ -5,6 +5,7 @@ or the encoder its config records."""
 
 from __future__ import annotations
 
+import json
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -81,7 +82,23 @@ RAW_CASES = [
      FileNotFoundError, "checkpoints/vecnormalize_192_steps.pkl", "obs_normalization 'vecnormalize'"),
     ("malformed-config", lambda r: (r / "config.json").write_text('{"env_id": '), ValueError, "config.json",
      "not valid JSON"),
+    ("config-missing-field", lambda r: _edit_config(r, obs_normalization=None), ValueError, "config.json",
+     "field 'obs_normalization' is missing"),
+    ("config-ill-typed-field", lambda r: _edit_config(r, action_transform="squash"), ValueError, "config.json",
+     "field 'action_transform' is 'squash', expected one of ['clip', 'tanh']"),
 ]
+
+
+def _edit_config(run: Path, **fields: object) -> None:
+    """Set (None: remove) fields of RUN/config.json."""
+    path = run / "config.json"
+    cfg = json.loads(path.read_text())
+    for k, v in fields.items():
+        if v is None:
+            del cfg[k]
+        else:
+            cfg[k] = v
+    path.write_text(json.dumps(cfg))
 
 
 @pytest.mark.parametrize(("damage", "exc", "name", "expected"), [c[1:] for c in RAW_CASES],
@@ -106,11 +123,20 @@ def test_act_evaluate_names_the_damaged_file(raw, tmp_path, capsys):
 
 
 def test_sound_run_and_helpers(raw):
-    from musclewalk.training.run import check_model_file, read_vecnormalize
+    from musclewalk.encoders.base import ARTIFACT_FILE
+    from musclewalk.envs.run_folder import ENCODER_ARTIFACT_FILE
+    from musclewalk.training.run import check_model_file, read_train_config, read_vecnormalize
 
     run = raw.run_dir
     loaded = load_run(run)
     assert loaded.vecnormalize is not None and loaded.vecnormalize.obs_rms.mean.shape == (298,)
+    # one record, two readings: the consumers' typed view and training's TrainConfig
+    assert read_train_config(run) == tiny_config().resolved()
+    c = loaded.config
+    assert (c.env_id, c.action_transform, c.max_episode_steps, c.obs_normalization, c.encoder) == (
+        "musclewalk/Walk2D-v1", "clip", 50, "vecnormalize", None)
+    assert c.record == read_train_config(run).to_dict() and loaded.observation_size == 298
+    assert ENCODER_ARTIFACT_FILE == ARTIFACT_FILE
     assert check_model_file(run / "model.zip") == 256
     assert read_vecnormalize(run / "vecnormalize.pkl").venv is None
 
