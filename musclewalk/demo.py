@@ -220,8 +220,7 @@ def _walker_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
         if done.get("seconds") == cfg.walker_seconds and (done["gif"] is None or (out / "walker.gif").is_file()):
             return _walker_lines(done), done
     from musclewalk.control.gait import gait_metrics, load_controller, record, reference_cycles
-    from musclewalk.evaluation.render import write_animation
-    from musclewalk.model.render import RenderingUnavailable
+    from musclewalk.model.render import RenderingUnavailable, write_animation
 
     if cfg.walker_seconds <= 0:
         raise ValueError(f"walker_seconds must be > 0 s, got {cfg.walker_seconds}")

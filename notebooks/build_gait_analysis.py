@@ -30,7 +30,7 @@ import numpy as np
 from musclewalk.envs.walk import load_reference
 from musclewalk.evaluation.compare import GAIT_PANELS, N_PHASE, fiber_axis, rollout_cycles, two_cycle_span
 from musclewalk.evaluation.evaluate import load_evaluation, load_rollouts
-from musclewalk.evaluation.metrics import TABLE_MUSCLES, heel_strikes_from_grf, segment_span
+from musclewalk.motion.gait_metrics import TABLE_MUSCLES, heel_strikes_from_grf, segment_span
 
 %matplotlib inline
 warnings.filterwarnings("ignore", "Mean of empty slice")  # phases a partial cycle does not reach

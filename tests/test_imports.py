@@ -13,17 +13,9 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "benchmarks" / "check_imports.py"
 
-#: Up-arrows (lower floor -> higher floor) still in the package, as (importing module, imported module). Each is
-#: a known debt: remove its line when it is fixed; a new up-arrow fails the test.
-KNOWN_UP_ARROWS = {
-    # control/ (floor 2) scores and renders its gaits with evaluation's metrics and rollouts (floor 4)
-    ("musclewalk.control.gait", "musclewalk.evaluation.metrics"),
-    ("musclewalk.control.gait", "musclewalk.evaluation.rollout"),
-    ("musclewalk.control.gait", "musclewalk.evaluation.render"),
-    ("musclewalk.control.optimize", "musclewalk.evaluation.metrics"),
-    # the compatibility re-export of the exo evaluation, which moved to evaluation/exo.py
-    ("musclewalk.exo.evaluate", "musclewalk.evaluation.exo"),
-}
+#: Up-arrows (lower floor -> higher floor) still in the package, as (importing module, imported module). There are
+#: none left: any up-arrow fails the test (the checker exits 1).
+KNOWN_UP_ARROWS: set[tuple[str, str]] = set()
 
 
 def _run(*args: str) -> tuple[int, dict]:
@@ -60,8 +52,31 @@ def test_the_moves_stay_moved():
             assert not [n for n in names if n.startswith("musclewalk.training")], f"{path}:{node.lineno}"
     assert not [c for c in found["deferred_circles"] if "musclewalk.training.run" in c]
     # the exo evaluation is an evaluation; exo's commands are handed training's and evaluation's by the CLI
-    assert {a["source"] for a in found["up_arrows"] if a["source"].startswith("musclewalk.exo.")} <= {
-        "musclewalk.exo.evaluate"}
+    assert not [a for a in found["up_arrows"] if a["source"].startswith("musclewalk.exo.")]
+    assert not (ROOT / "musclewalk" / "exo" / "evaluate.py").exists()
+    # the gait metrics, the rollout recording and the animation writing sit below control/, which uses them
+    assert not [a for a in found["up_arrows"] if a["source"].startswith("musclewalk.control.")]
+
+
+def test_moved_names_stay_importable_from_their_old_paths():
+    """evaluation.metrics / rollout / render re-export what moved to motion.gait_metrics, envs.rollout and
+    model.render: the very same objects."""
+    import musclewalk.envs.rollout as new_rollout
+    import musclewalk.evaluation.metrics as old_metrics
+    import musclewalk.evaluation.render as old_render
+    import musclewalk.evaluation.rollout as old_rollout
+    import musclewalk.model.render as new_render
+    import musclewalk.motion.gait_metrics as new_metrics
+
+    public = [n for n in vars(new_metrics) if not n.startswith("_") and n not in ("annotations", "Sequence", "np",
+                                                                                   "ArrayLike", "NDArray")]
+    assert {"heel_strikes_from_grf", "segment_cycles", "TABLE_MUSCLES", "nanmean"} <= set(public)
+    for name in public:
+        assert getattr(old_metrics, name) is getattr(new_metrics, name), name
+    for name in ("Rollout", "record_episode", "make_run_env", "REWARD_TERMS", "VERTICAL", "Policy"):
+        assert getattr(old_rollout, name) is getattr(new_rollout, name), name
+    assert old_render.write_animation is new_render.write_animation
+    assert old_render._first_frame is new_render.render_frame
 
 
 def _package(root: Path, files: dict[str, str]) -> Path:

@@ -2,7 +2,7 @@
 
 Episodes start from the reference gait at a chosen phase (``init='reference'``, ``reset(options={"phase": p})``).
 Gait metrics of one episode (:func:`gait_metrics`; heel strikes are the vertical GRF crossing 50 N upwards,
-:func:`musclewalk.evaluation.metrics.heel_strikes_from_grf`):
+:func:`musclewalk.motion.gait_metrics.heel_strikes_from_grf`):
 
 - ``speed``: forward pelvis displacement / duration (m/s); ``lateral_drift``: largest sideways pelvis
   excursion from the start (m, 3-D).
@@ -35,14 +35,15 @@ from musclewalk.configs import atomic_write_bytes, atomic_write_json, atomic_wri
 from musclewalk.control.optimize import env_id_for
 from musclewalk.control.params import ReflexParams
 from musclewalk.control.reflex import ReflexController
-from musclewalk.evaluation.metrics import (
+from musclewalk.envs.rollout import Rollout, record_episode
+from musclewalk.model.render import render_frame, write_animation
+from musclewalk.motion.gait_metrics import (
     heel_strikes_from_grf,
     rmse,
     segment_cycles,
     stance_fraction,
     step_symmetry_index,
 )
-from musclewalk.evaluation.rollout import Rollout, record_episode
 
 FloatArray = NDArray[np.float64]
 N_PHASE = 101
@@ -98,9 +99,7 @@ def record(ctrl: ReflexController, seconds: float, phase: float, gif_frames: lis
         extra["foot_pitch_l"].append(float(o[il]))
         extra["torso_pitch"].append(float(o[it]))
         if gif_frames is not None and len(extra["torso_pitch"]) % 4 == 1:  # 25 frames per s
-            from musclewalk.evaluation.render import _first_frame
-
-            gif_frames.append(_first_frame(u) if not gif_frames else u.render())
+            gif_frames.append(render_frame(u) if not gif_frames else u.render())
 
     ctrl.reset(env)
     try:
@@ -221,8 +220,6 @@ def run_controller(params: str | os.PathLike[str] | ReflexParams, *, seconds: fl
     if mot:
         r.write_mot(mot, name="reflex controller")
     if gif and frames:
-        from musclewalk.evaluation.render import write_animation
-
         write_animation(frames, gif, fps=25.0)
     return r
 

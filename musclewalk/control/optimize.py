@@ -58,9 +58,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from musclewalk.configs import atomic_write_bytes, atomic_write_json, atomic_write_text, read_json_object
+from musclewalk.configs import (
+    atomic_write_bytes,
+    atomic_write_json,
+    atomic_write_text,
+    dataclass_from_dict,
+    read_json_object,
+)
 from musclewalk.control import params as P
 from musclewalk.control.params import ReflexParams
+from musclewalk.motion.gait_metrics import heel_strikes_from_grf, segment_cycles, stance_fraction, step_symmetry_index
 
 FloatArray = NDArray[np.float64]
 
@@ -192,14 +199,9 @@ class OptimizeConfig:
 
     @classmethod
     def from_dict(cls, raw: dict[str, Any], source: str = "config") -> OptimizeConfig:
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(raw) - names)
-        if unknown:
-            raise ValueError(f"{source}: unknown OptimizeConfig field(s) {unknown}")
-        kw = dict(raw)
-        if "phases" in kw:
-            kw["phases"] = tuple(kw["phases"])
-        return cls(**kw)
+        """Build from a JSON object (:func:`musclewalk.configs.dataclass_from_dict`): an unknown field, or a value
+        the checks refuse, is a ValueError naming ``source``; a ``phases`` list becomes a tuple."""
+        return dataclass_from_dict(cls, raw, source)
 
 
 # -- one episode --------------------------------------------------------------------------------------------
@@ -277,10 +279,8 @@ def flat_fraction(rec: EpisodeRecord) -> float:
 
 
 def step_symmetry(rec: EpisodeRecord) -> float:
-    """Step-time symmetry index of the episode (:func:`musclewalk.evaluation.metrics.step_symmetry_index`);
+    """Step-time symmetry index of the episode (:func:`musclewalk.motion.gait_metrics.step_symmetry_index`);
     NaN with fewer than one step each side."""
-    from musclewalk.evaluation.metrics import heel_strikes_from_grf, step_symmetry_index
-
     t = np.arange(len(rec.grf_r)) * rec.dt
     return step_symmetry_index(heel_strikes_from_grf(t, rec.grf_r), heel_strikes_from_grf(t, rec.grf_l))
 
@@ -298,8 +298,6 @@ def gait_terms(rec: EpisodeRecord, reference: dict[str, FloatArray] | None) -> t
     ``reference``: ``{joint: (101,) deg}`` right-leg mean cycle from heel strike (left cycles compare with it).
     A foot with fewer than 2 strikes counts :data:`NO_CYCLE_RMSE` and a stance fraction of 0.
     """
-    from musclewalk.evaluation.metrics import heel_strikes_from_grf, segment_cycles, stance_fraction
-
     t = np.arange(len(rec.grf_r)) * rec.dt + rec.dt
     errs, sfs = [], []
     for s, grf in (("r", rec.grf_r), ("l", rec.grf_l)):

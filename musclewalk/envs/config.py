@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from musclewalk.configs import check_finite_nonnegative
+from musclewalk.configs import check_finite_nonnegative, dataclass_from_dict
 from musclewalk.model.stepping import PHYSICS
 
 #: Coordinates the imitation reward tracks (the study's): knees, hip flexion and adduction, ankles, pelvis
@@ -109,12 +109,9 @@ class WalkConfig:
 
     @classmethod
     def from_kwargs(cls, **kwargs: Any) -> WalkConfig:
-        """Build from keyword arguments, naming any unknown one."""
-        names = {f.name for f in dataclasses.fields(cls)}
-        unknown = sorted(set(kwargs) - names)
-        if unknown:
-            raise TypeError(f"unknown WalkConfig field(s) {unknown}; valid: {sorted(names)}")
-        return cls(**kwargs)
+        """Build from keyword arguments (:func:`musclewalk.configs.dataclass_from_dict`): an unknown one is a
+        TypeError naming it and the valid fields; the checks' own errors pass through unchanged."""
+        return dataclass_from_dict(cls, kwargs, error=TypeError)
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -10,7 +10,7 @@ Writes into ``--out``::
     fiber_forces_<label>.png    bifemsh, vasti, soleus, tib_ant fibre forces over two gait cycles (Figures 7.1, 7.2)
 
 Gait cycles are segmented at heel strikes found from the vertical ground reaction force
-(:func:`musclewalk.evaluation.metrics.heel_strikes_from_grf`). A run whose rollouts have fewer than 2 strikes
+(:func:`musclewalk.motion.gait_metrics.heel_strikes_from_grf`). A run whose rollouts have fewer than 2 strikes
 of a foot has no complete cycle; it is then cut on the reference's phase clock instead (cycle ``k`` from phase
 ``k`` to ``k + 1``), and the report says so.
 """
@@ -31,16 +31,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_bytes, atomic_write_text
+from musclewalk.envs.rollout import Rollout
 from musclewalk.envs.run_folder import CONFIG_FILE
 from musclewalk.evaluation.evaluate import EVALUATION_FILE, evaluate_run, load_evaluation, load_rollouts
-from musclewalk.evaluation.metrics import (
+from musclewalk.motion.gait_metrics import (
     REFERENCE_STANCE_FRACTION,
     TABLE_MUSCLES,
     heel_strikes_from_grf,
     segment_cycles,
     segment_span,
 )
-from musclewalk.evaluation.rollout import Rollout
 
 FloatArray = NDArray[np.float64]
 

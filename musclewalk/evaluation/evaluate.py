@@ -4,10 +4,10 @@ Writes, in the run folder (or ``--out``), atomically::
 
     evaluation.json             metrics (definitions included) and the episode list
     evaluation.md               the same as Markdown tables
-    rollouts/episode_NNN.npz    each rollout (radians, see musclewalk.evaluation.rollout.Rollout)
+    rollouts/episode_NNN.npz    each rollout (radians, see musclewalk.envs.rollout.Rollout)
     rollouts/episode_NNN.mot    its 17 coordinates as an OpenSim motion (degrees, inDegrees=yes)
 
-Metric definitions: :mod:`musclewalk.evaluation.metrics`.
+Metric definitions: :mod:`musclewalk.motion.gait_metrics`.
 """
 
 from __future__ import annotations
@@ -21,8 +21,9 @@ from typing import Any
 import numpy as np
 
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
+from musclewalk.envs.rollout import REWARD_TERMS, Rollout, make_run_env, record_episode
 from musclewalk.envs.run_folder import RunConfig, load_run, read_run_config
-from musclewalk.evaluation.metrics import (
+from musclewalk.motion.gait_metrics import (
     DISPLACEMENTS,
     TABLE_MUSCLES,
     TRANSLATIONS,
@@ -34,7 +35,6 @@ from musclewalk.evaluation.metrics import (
     stance_fraction,
     step_symmetry_index,
 )
-from musclewalk.evaluation.rollout import REWARD_TERMS, Rollout, make_run_env, record_episode
 
 EVALUATION_FILE = "evaluation.json"
 EVALUATION_MD = "evaluation.md"

@@ -12,7 +12,7 @@ training):
 
 Per episode: survival (``duration_s``, ``walks``: the whole episode at 1.2 +/- 0.2 m/s), speed, the cumulative
 RMSE against the human reference (``cumulative_rmse_deg``, as ``act evaluate``), stance fraction per side and
-step symmetry index (:mod:`musclewalk.evaluation.metrics`), the wearer's effort (mean sum of squared
+step symmetry index (:mod:`musclewalk.motion.gait_metrics`), the wearer's effort (mean sum of squared
 activations per step) and its ratio to the healthy wearer's, a metabolic estimate (Umberger 2003 with Uchida
 2016's changes, :func:`metabolic_figures`: mean power, W/kg of the wearer's own mass, and cost of transport), and
 for the device: peak |torque| per joint
@@ -24,7 +24,7 @@ Writes ``OUT/exo_evaluation.json``, ``OUT/exo_evaluation.md``, ``OUT/exo_cycles.
 torque profiles) and every episode's rollout as ``OUT/rollouts/<condition>_<i>.npz`` and ``.mot`` (the
 coordinates in degrees, to load in OpenSim), atomically; ``OUT`` defaults to ``RUN/exo_eval_<PROFILE>``.
 
-(Formerly ``musclewalk.exo.evaluate``, which re-exports it.)
+(Formerly ``musclewalk.exo.evaluate``.)
 """
 
 from __future__ import annotations
@@ -40,9 +40,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
+from musclewalk.envs.rollout import Rollout, record_episode
 from musclewalk.evaluation.evaluate import episode_metrics, portable_path
-from musclewalk.evaluation.metrics import heel_strikes_from_grf, nanmean, segment_cycles
-from musclewalk.evaluation.rollout import Rollout, record_episode
+from musclewalk.motion.gait_metrics import heel_strikes_from_grf, nanmean, segment_cycles
 
 FloatArray = NDArray[np.float64]
 

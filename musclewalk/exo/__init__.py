@@ -7,7 +7,7 @@
   training and evaluation commands by the CLI.
 
 The evaluation, healthy unassisted vs impaired unassisted vs impaired assisted side by side, is
-:mod:`musclewalk.evaluation.exo` (``musclewalk.exo.evaluate`` re-exports it for compatibility).
+:mod:`musclewalk.evaluation.exo` (formerly ``musclewalk.exo.evaluate``).
 
 The device and impairment models live in :mod:`musclewalk.model.devices` and :mod:`musclewalk.model.impairments`.
 """

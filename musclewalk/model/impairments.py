@@ -28,6 +28,7 @@ A user's own profile is a JSON file (``impairment="path/to/profile.json"``) with
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import os
@@ -38,6 +39,7 @@ from typing import Any
 
 import mujoco
 
+from musclewalk.configs import dataclass_from_dict, reject_unknown_keys
 from musclewalk.model.build import (
     MUSCLE_PARAMETERS,
     MUSCLE_PARAMETERS_PREFIX,
@@ -82,21 +84,17 @@ class Impairment:
 
     @classmethod
     def from_dict(cls, raw: Mapping[str, Any], source: str = "impairment") -> Impairment:
-        """Build from a JSON object, naming ``source`` and the field on a bad one."""
+        """Build from a JSON object (:func:`musclewalk.configs.dataclass_from_dict`), naming ``source`` and the
+        field on a bad one; ``name`` defaults to the stem of ``source``."""
         if not isinstance(raw, Mapping):
             raise ValueError(f"{source}: an impairment must be a JSON object, got {type(raw).__name__}")
-        unknown = sorted(set(raw) - {"name", "description", "strength", "activation_time_scale"})
-        if unknown:
-            raise ValueError(f"{source}: unknown impairment field(s) {unknown}")
+        reject_unknown_keys(raw, (f.name for f in dataclasses.fields(cls)), "impairment", source)
         strength = raw.get("strength", {})
         if not isinstance(strength, Mapping):
             raise ValueError(f"{source}: 'strength' must map muscle names to factors, got {strength!r}")
-        try:
-            return cls(name=str(raw.get("name", Path(source).stem)), description=str(raw.get("description", "")),
-                       strength={str(k): v for k, v in strength.items()},
-                       activation_time_scale=raw.get("activation_time_scale", 1.0))
-        except ValueError as e:
-            raise ValueError(f"{source}: {e}") from None
+        return dataclass_from_dict(cls, {**raw, "name": str(raw.get("name", Path(source).stem)),
+                                         "description": str(raw.get("description", "")),
+                                         "strength": {str(k): v for k, v in strength.items()}}, source)
 
 
 def _side(muscles: tuple[str, ...], side: str, factor: float) -> dict[str, float]:

@@ -5,7 +5,7 @@ import pytest
 
 from musclewalk.control.gait import evaluate_params, gait_metrics, summarise
 from musclewalk.control.params import ReflexParams
-from musclewalk.evaluation.rollout import Rollout
+from musclewalk.envs.rollout import Rollout
 
 COORDS = ("pelvis_tilt", "pelvis_list", "pelvis_rotation", "pelvis_tx", "pelvis_ty", "pelvis_tz", "hip_flexion_r",
           "hip_adduction_r", "hip_rotation_r", "knee_angle_r", "ankle_angle_r", "hip_flexion_l", "hip_adduction_l",

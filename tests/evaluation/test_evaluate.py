@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from musclewalk.cli import main
+from musclewalk.envs.rollout import Rollout, record_episode
 from musclewalk.envs.run_folder import read_run_config
 from musclewalk.evaluation.evaluate import load_evaluation, load_rollouts, run_label
-from musclewalk.evaluation.rollout import Rollout, record_episode
 from musclewalk.motion.mot import read_mot
 
 from .conftest import ENV_ID, ENV_KWARGS, MAX_EPISODE_STEPS

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from musclewalk.evaluation.metrics import (
+from musclewalk.motion.gait_metrics import (
     bilateral_sum,
     cumulative_rmse_deg,
     heel_strikes_from_grf,
@@ -105,7 +105,7 @@ def test_a_one_sample_dropout_in_stance_is_no_strike() -> None:
 
 
 def test_stance_fraction_and_step_symmetry_hand_values():
-    from musclewalk.evaluation.metrics import stance_fraction, step_symmetry_index
+    from musclewalk.motion.gait_metrics import stance_fraction, step_symmetry_index
 
     t = np.arange(0, 3.0, 0.01)
     # right foot: 1.0 s cycles, loaded for the first 0.6 s of each (strikes at 0, 1, 2)

@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from musclewalk.evaluation.render import render_run, write_animation
-from musclewalk.model.render import RenderingUnavailable
+from musclewalk.evaluation.render import render_run
+from musclewalk.model.render import RenderingUnavailable, write_animation
 
 
 def test_render_gif(tiny_run: Path, tmp_path: Path) -> None:

@@ -32,7 +32,7 @@ def test_exo_train_then_evaluate_tiny(tmp_path, capsys):
     assert set(peaks) == {"ankle_angle_r", "ankle_angle_l"} and all(0 <= v <= 50.0 for v in peaks.values())
     assert "exo_peak_torque_N_m" not in rep["conditions"]["impaired_unassisted"]["episode_list"][0]
     assert (out / "exo_cycles.png").stat().st_size > 1000
-    from musclewalk.evaluation.rollout import Rollout
+    from musclewalk.envs.rollout import Rollout
     from musclewalk.motion.mot import read_mot
 
     r = Rollout.load_npz(out / "rollouts" / "impaired_assisted_000.npz")

@@ -1,0 +1,211 @@
+"""One recorded episode of any policy in a walking env: what the reflex controller's gait checks, evaluation,
+comparison, the notebook and rendering read (``musclewalk.evaluation.rollout`` re-exports this module).
+
+A :class:`Rollout` holds ``n_frames = n_steps + 1`` frames (the reset state, then one per control step) of the
+17 OpenSim coordinates (rad / m, ground frame), the reference at the same times, the 22 muscle activations and
+fibre forces, and the two feet's ground reaction forces; plus ``n_steps`` values of each reward term (step
+``k``'s reward belongs to frame ``k + 1``). It is stored as a compressed ``.npz`` (radians) and as an OpenSim
+``.mot`` (degrees, the OpenSim GUI convention: :func:`musclewalk.motion.mot.table_from_rollout`).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from musclewalk.atomic_io import atomic_write_bytes
+from musclewalk.envs.walk import WalkEnv
+
+FloatArray = NDArray[np.float64]
+
+#: Logged ``info`` flags a rollout keeps once, not per step (:attr:`Rollout.sim_unstable`).
+_EPISODE_FLAGS = ("sim_unstable",)
+#: Reward terms recorded per step: ``reward`` (the env's scalar), then the per-step ``info`` terms the env
+#: publishes (:attr:`WalkEnv.LOGGED_TERMS <musclewalk.envs.walk.WalkEnv.LOGGED_TERMS>`) but its flags.
+REWARD_TERMS: tuple[str, ...] = ("reward", *(t for t in WalkEnv.LOGGED_TERMS if t not in _EPISODE_FLAGS))
+
+#: The vertical component of the ground-frame force blocks (Y up).
+VERTICAL = "y"
+
+
+@dataclass
+class Rollout:
+    """A recorded episode (shapes with ``T = n_frames``, ``S = n_steps = T - 1``).
+
+    Attributes:
+        time: ``(T,)`` s since reset.
+        phase: ``(T,)`` reference phase in cycles since the start (``phase0 + time / cycle_duration``).
+        coordinate_names: the 17 OpenSim coordinates.
+        free_coordinates: the model's unlocked ones (14 for the 3-D model).
+        tracked_coordinates: those the imitation reward tracks.
+        coordinates: ``(T, 17)`` rad / m, ground frame.
+        reference: ``(T, 17)`` the reference mean cycle at ``phase`` (cumulative: ``pelvis_tx`` grows), rad / m.
+        muscles: the 22 muscle names.
+        activation: ``(T, 22)`` in [0, 1].
+        fiber_force: ``(T, 22)`` N.
+        grf_r, grf_l: ``(T, 3)`` N, ground reaction force on each foot, ground frame (x forward, y up).
+        rewards: ``{term: (S,)}`` for :data:`REWARD_TERMS`.
+        terminated, truncated, sim_unstable: how the episode ended.
+        cycle_duration: the reference's mean cycle duration (s).
+        seed: the reset seed.
+    """
+
+    time: FloatArray
+    phase: FloatArray
+    coordinate_names: tuple[str, ...]
+    free_coordinates: tuple[str, ...]
+    tracked_coordinates: tuple[str, ...]
+    coordinates: FloatArray
+    reference: FloatArray
+    muscles: tuple[str, ...]
+    activation: FloatArray
+    fiber_force: FloatArray
+    grf_r: FloatArray
+    grf_l: FloatArray
+    rewards: dict[str, FloatArray] = field(default_factory=dict)
+    terminated: bool = False
+    truncated: bool = False
+    sim_unstable: bool = False
+    cycle_duration: float = 1.0
+    seed: int = 0
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.time.shape[0]) - 1
+
+    @property
+    def duration(self) -> float:
+        """Episode duration (s): ``time[-1]``."""
+        return float(self.time[-1])
+
+    @property
+    def total_reward(self) -> float:
+        """Cumulative (undiscounted) reward of the episode."""
+        return float(np.sum(self.rewards["reward"]))
+
+    def coordinate(self, name: str) -> FloatArray:
+        """``(T,)`` one coordinate, rad / m."""
+        return self.coordinates[:, self.coordinate_names.index(name)]
+
+    def reference_coordinate(self, name: str) -> FloatArray:
+        """``(T,)`` the reference of one coordinate, rad / m."""
+        return self.reference[:, self.coordinate_names.index(name)]
+
+    def muscle(self, block: str, name: str) -> FloatArray:
+        """``(T,)`` ``block`` (``"activation"`` or ``"fiber_force"``) of muscle ``name`` (``"soleus_r"``)."""
+        return getattr(self, block)[:, self.muscles.index(name)]
+
+    def vertical_grf(self, side: str) -> FloatArray:
+        """``(T,)`` N, upward ground reaction on foot ``side`` (``"r"`` / ``"l"``)."""
+        return (self.grf_r if side == "r" else self.grf_l)[:, 1]
+
+    # -- storage ----------------------------------------------------------------------------------------
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        arrays: dict[str, np.ndarray] = {
+            "time": self.time, "phase": self.phase, "coordinates": self.coordinates, "reference": self.reference,
+            "activation": self.activation, "fiber_force": self.fiber_force, "grf_r": self.grf_r,
+            "grf_l": self.grf_l, "coordinate_names": np.array(self.coordinate_names),
+            "free_coordinates": np.array(self.free_coordinates),
+            "tracked_coordinates": np.array(self.tracked_coordinates), "muscles": np.array(self.muscles),
+            "flags": np.array([self.terminated, self.truncated, self.sim_unstable]),
+            "cycle_duration": np.array(self.cycle_duration), "seed": np.array(self.seed),
+        }
+        for k, v in self.rewards.items():
+            arrays[f"reward_term/{k}"] = v
+        return arrays
+
+    def save_npz(self, path: str | os.PathLike[str]) -> Path:
+        """Write a compressed ``.npz`` (radians) atomically."""
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **self.to_arrays())  # type: ignore[arg-type]
+        return atomic_write_bytes(path, buf.getvalue())
+
+    @classmethod
+    def load_npz(cls, path: str | os.PathLike[str]) -> Rollout:
+        with np.load(path, allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+        names = lambda k: tuple(str(x) for x in d[k])  # noqa: E731
+        flags = d["flags"]
+        return cls(
+            time=d["time"], phase=d["phase"], coordinate_names=names("coordinate_names"),
+            free_coordinates=names("free_coordinates"), tracked_coordinates=names("tracked_coordinates"),
+            coordinates=d["coordinates"], reference=d["reference"], muscles=names("muscles"),
+            activation=d["activation"], fiber_force=d["fiber_force"], grf_r=d["grf_r"], grf_l=d["grf_l"],
+            rewards={k.split("/", 1)[1]: v for k, v in d.items() if k.startswith("reward_term/")},
+            terminated=bool(flags[0]), truncated=bool(flags[1]), sim_unstable=bool(flags[2]),
+            cycle_duration=float(d["cycle_duration"]), seed=int(d["seed"]))
+
+    def write_mot(self, path: str | os.PathLike[str], name: str = "rollout") -> Path:
+        """Write the coordinates as an OpenSim ``.mot`` in degrees (``inDegrees=yes``), atomically."""
+        from musclewalk.motion.mot import table_from_rollout, write_mot
+
+        write_mot(path, table_from_rollout(self.time, self.coordinate_names, self.coordinates, name=name))
+        return Path(path)
+
+
+Policy = Callable[[np.ndarray], np.ndarray]
+
+
+def make_run_env(run: Any, **kw: Any) -> Any:
+    """The env of a :class:`~musclewalk.envs.run_folder.LoadedRun` with the episode limit it was trained with
+    (``max_episode_steps`` of the run config) unless ``kw`` gives one."""
+    kw.setdefault("max_episode_steps", run.config.max_episode_steps)
+    return run.make_env(**kw)
+
+
+def record_episode(env: Any, policy: Policy, seed: int = 0, max_steps: int | None = None,
+                   on_frame: Callable[[Any], None] | None = None) -> Rollout:
+    """Run one episode of ``policy`` (observation -> action) on ``env`` (a :func:`musclewalk.envs.make.make_env`
+    env) from ``reset(seed=seed)`` and record it; ``max_steps`` caps the steps (default: until the env ends it).
+    ``on_frame(env)`` is called after the reset and after every step (rendering)."""
+    u = env.unwrapped
+    L = u.observation_layout
+    p = u.physics
+    ref = u.reference
+    act_s, fib_s = L["muscle_activation"].slice, L["muscle_fiber_force"].slice
+    fr, fl = L["foot_r_force"].slice, L["foot_l_force"].slice
+    ref_cols = [ref.index(c) for c in p.coordinates]
+    obs, info = env.reset(seed=seed)
+    phase0 = float(info.get("phase", 0.0))
+    frames: dict[str, list[Any]] = {k: [] for k in ("time", "q", "act", "fib", "fr", "fl")}
+    rewards: dict[str, list[float]] = {k: [] for k in REWARD_TERMS}
+
+    def frame(o: np.ndarray, t: float) -> None:
+        frames["time"].append(t)
+        frames["q"].append(p.coordinate_values())
+        frames["act"].append(np.array(o[act_s], dtype=np.float64))
+        frames["fib"].append(np.array(o[fib_s], dtype=np.float64))
+        frames["fr"].append(np.array(o[fr], dtype=np.float64))
+        frames["fl"].append(np.array(o[fl], dtype=np.float64))
+        if on_frame is not None:
+            on_frame(env)
+
+    frame(obs, 0.0)
+    terminated = truncated = unstable = False
+    k = 0
+    while not (terminated or truncated) and (max_steps is None or k < max_steps):
+        obs, r, terminated, truncated, info = env.step(policy(obs))
+        k += 1
+        unstable = bool(info.get("sim_unstable", False))
+        rewards["reward"].append(float(r))
+        for term in REWARD_TERMS[1:]:
+            rewards[term].append(float(info.get(term, np.nan)))
+        frame(obs, k * u.dt)
+    time = np.asarray(frames["time"])
+    phase = phase0 + time / ref.cycle_duration
+    reference = ref.sample(phase, cumulative=True)[0][:, ref_cols]
+    return Rollout(
+        time=time, phase=phase, coordinate_names=tuple(p.coordinates), free_coordinates=tuple(p.free_coordinates),
+        tracked_coordinates=tuple(u.tracked_coordinates), coordinates=np.asarray(frames["q"]), reference=reference,
+        muscles=tuple(u.muscles), activation=np.asarray(frames["act"]), fiber_force=np.asarray(frames["fib"]),
+        grf_r=np.asarray(frames["fr"]), grf_l=np.asarray(frames["fl"]),
+        rewards={k2: np.asarray(v, dtype=np.float64) for k2, v in rewards.items()},
+        terminated=bool(terminated), truncated=bool(truncated or (max_steps is not None and k >= max_steps)),
+        sim_unstable=unstable, cycle_duration=float(ref.cycle_duration), seed=seed)
