@@ -13,7 +13,29 @@ def _mujoco_warning(message: str) -> None:
     logging.getLogger("mujoco").warning(message)
 
 
-def pytest_configure(config: object) -> None:
+def pytest_addoption(parser) -> None:  # type: ignore[no-untyped-def]
+    parser.addoption("--runslow", action="store_true", default=False,
+                     help="also run the tests marked slow (CI runs them: MUSCLEWALK_SLOW=1)")
+
+
+def pytest_configure(config) -> None:  # type: ignore[no-untyped-def]
     import mujoco
 
     mujoco.set_mju_user_warning(_mujoco_warning)
+    config.addinivalue_line("markers", "slow: a long test (training, long rollouts); skipped unless --runslow or "
+                                       "MUSCLEWALK_SLOW=1 (CI sets it)")
+
+
+def _run_slow(config) -> bool:  # type: ignore[no-untyped-def]
+    return bool(config.getoption("--runslow") or os.environ.get("MUSCLEWALK_SLOW", "") not in ("", "0"))
+
+
+def pytest_collection_modifyitems(config, items) -> None:  # type: ignore[no-untyped-def]
+    if _run_slow(config):
+        return
+    import pytest
+
+    skip = pytest.mark.skip(reason="slow: run with --runslow or MUSCLEWALK_SLOW=1")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)
