@@ -53,7 +53,7 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
         raise
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], None]) -> Path:
+def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], object]) -> Path:
     """Call ``write(f)`` on a temporary file next to ``path``, fsync it and rename it onto ``path``
     (:func:`atomic_path`)."""
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
@@ -111,7 +111,7 @@ def _fsync_tree(folder: Path) -> None:
                 os.fsync(fh.fileno())
 
 
-def atomic_write_dir(path: str | os.PathLike[str], write: Callable[[Path], None], *,
+def atomic_write_dir(path: str | os.PathLike[str], write: Callable[[Path], object], *,
                      replaceable: Callable[[Path], bool] | None = None, what: str = "a replaceable folder") -> Path:
     """Create directory ``path`` by calling ``write(tmp)`` on a hidden sibling folder, then renaming it into place.
 

@@ -74,7 +74,7 @@ def add_dataclass_arguments(parser: argparse.ArgumentParser, cls: type, *, skip:
             continue
         tp, optional = _unwrap_optional(_field_type(cls, f))
         default = f.default if f.default is not dataclasses.MISSING else (
-            f.default_factory() if f.default_factory is not dataclasses.MISSING else None)  # type: ignore[misc]
+            f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
         flag = f"--{prefix}{f.name.replace('_', '-')}"
         help_ = f.metadata.get("help", "")
         help_ = f"{help_} (default: {default})" if help_ else f"(default: {default})"

@@ -26,6 +26,7 @@ import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -90,7 +91,7 @@ def run_demo(cfg: DemoConfig) -> Path:
     return report
 
 
-def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]:
     xml_path, osim_path = MODELS[cfg.model]
     t0 = time.perf_counter()
     xml = build_xml(osim_path)
@@ -140,7 +141,7 @@ def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     return lines, summary
 
 
-def _phase1(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+def _phase1(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]:
     from musclewalk.datasets.collect import CollectConfig, collect
     from musclewalk.datasets.fit import fit_encoder
     from musclewalk.datasets.preprocess import PreprocessConfig
@@ -173,7 +174,7 @@ def _phase1(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     return lines, summary
 
 
-def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]:
     from musclewalk.evaluation.compare import compare_runs
     from musclewalk.evaluation.evaluate import evaluate_run, load_evaluation
     from musclewalk.training.config import TrainConfig
@@ -211,7 +212,7 @@ def _phase2(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     return lines, summary
 
 
-def _walker_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
+def _walker_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]:
     """Stage 3: :data:`WALKER_PARAMS` walks ``cfg.walker_seconds`` from the reference gait at phase 0; writes
     ``walker.mot``, ``walker.gif`` (where a GL backend starts) and ``walker.json`` (last: the stage is done)."""
     marker = out / "walker.json"
@@ -251,7 +252,7 @@ def _walker_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict]:
     return _walker_lines(done), done
 
 
-def _walker_lines(w: dict) -> list[str]:
+def _walker_lines(w: dict[str, Any]) -> list[str]:
     """The report's stage 3 paragraph from ``walker.json``'s content."""
     m = w["metrics"]
 

@@ -68,7 +68,7 @@ def _cmd_evaluate(a: argparse.Namespace) -> int:
     return 0
 
 
-def add_control_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_control_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``control optimize``, ``control run`` and ``control evaluate``."""
     from musclewalk.configs import add_dataclass_arguments
     from musclewalk.control.optimize import OptimizeConfig

@@ -57,7 +57,7 @@ TARGETS: dict[str, tuple[float, float]] = {
 }
 
 
-class _PhaseStart(gym.Wrapper):  # type: ignore[type-arg]
+class _PhaseStart(gym.Wrapper):
     """Resets at a fixed reference phase."""
 
     def __init__(self, env: gym.Env, phase: float) -> None:
@@ -88,7 +88,7 @@ def record(ctrl: ReflexController, seconds: float, phase: float, gif_frames: lis
     env = _PhaseStart(ctrl.make_env(steps), phase)
     if gif_frames is not None:
         env.unwrapped.render_mode = "rgb_array"
-    u = env.unwrapped
+    u: Any = env.unwrapped  # the walking env behind the wrappers
     L = u.observation_layout
     ir, il, it = (L.index("body_pos_rot", f"{b}.z") for b in ("calcn_r", "calcn_l", "torso"))
     extra: dict[str, list[float]] = {"foot_pitch_r": [], "foot_pitch_l": [], "torso_pitch": []}
@@ -274,7 +274,7 @@ def evaluation_markdown(ev: dict[str, Any]) -> str:
                      f"{_f(e['trunk_lean_mean'], 1)} / {_f(e['trunk_lean_peak'], 1)} | {_f(e['lateral_drift'])} | "
                      f"{_f(e['rmse_knee_angle_r'], 1)} |")
     lines += ["", "## Targets (issue 12)", "", "| metric | target | met on every start |", "|---|---|---|"]
-    for k, (lo, hi) in TARGETS.items():
-        lines.append(f"| {k} | {lo:g} .. {hi:g} | {s['targets_met'][k]} |")
+    for key, (lo, hi) in TARGETS.items():
+        lines.append(f"| {key} | {lo:g} .. {hi:g} | {s['targets_met'][key]} |")
     lines.append(f"| no fall | {ev['seconds']:g} s | {s['targets_met']['no_fall']} |")
     return "\n".join(lines) + "\n"

@@ -148,7 +148,7 @@ def shard_path(directory: Path, index: int) -> Path:
 
 def _shard_bytes(episodes: list[Episode], first: int) -> bytes:
     n = [len(e.observations) for e in episodes]
-    arrays = {
+    arrays: dict[str, Any] = {
         "observations": np.concatenate([e.observations for e in episodes]),
         "episode": np.repeat(np.arange(first, first + len(episodes), dtype=np.int64), n),
         "step": np.concatenate([np.arange(k, dtype=np.int64) for k in n]),

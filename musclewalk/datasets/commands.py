@@ -67,7 +67,7 @@ def _cmd_report(a: argparse.Namespace) -> int:
     return 0
 
 
-def add_see_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_see_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``see collect``, ``see fit`` and ``see report``."""
     from musclewalk.configs import add_dataclass_arguments
     from musclewalk.datasets.collect import CollectConfig

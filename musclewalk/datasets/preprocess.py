@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -136,7 +136,7 @@ class ColumnStats:
 
 def outlier_rows(X: NDArray[np.floating], stats: ColumnStats, threshold: float) -> NDArray[np.bool_]:
     """``(n,)`` True for rows of ``X`` ``(n, I)`` with a |z| above ``threshold`` in any tested column."""
-    return (stats.z(X) > threshold).any(axis=1)
+    return cast(NDArray[np.bool_], (stats.z(X) > threshold).any(axis=1))
 
 
 def every_kth_step(step: NDArray[np.integer], k: int) -> NDArray[np.bool_]:
@@ -264,7 +264,7 @@ def preprocess(X: NDArray[np.floating], episode: NDArray[np.integer], step: NDAr
     parts = {}
     for s in SPLITS:
         r = keep & member[s]
-        parts[s] = Split(X[r], episode[r], step[r])
+        parts[s] = Split(X[r], cast(NDArray[np.int64], episode[r]), cast(NDArray[np.int64], step[r]))
     rec["rows_out"] = {s: int(len(parts[s].X)) for s in SPLITS}
     if len(parts["train"].X) == 0 or len(parts["test"].X) == 0:
         raise ValueError(f"pre-processing left no training or test rows ({rec['rows_out']}); "

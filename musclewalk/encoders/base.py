@@ -40,7 +40,7 @@ import warnings
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar, cast
 
 import numpy as np
 import torch
@@ -99,7 +99,7 @@ class Standardiser:
     @classmethod
     def fit(cls, X: np.ndarray, floor: float) -> Standardiser:
         """Statistics of raw observations ``X`` (n, I), accumulated in float64."""
-        mean = np.mean(X, axis=0, dtype=np.float64)
+        mean = cast(np.ndarray, np.mean(X, axis=0, dtype=np.float64))  # X is 2-D: an array
         std = np.std(X, axis=0, dtype=np.float64)
         constant = std < floor
         std = np.where(constant, 1.0, std)
@@ -250,7 +250,7 @@ class Encoder(abc.ABC):
     """
 
     kind: ClassVar[str]
-    config_class: ClassVar[type]
+    config_class: ClassVar[type[EncoderConfig]]
     weights_file: ClassVar[str]
     #: What ``weights_file`` holds, for error messages.
     weights_format: ClassVar[str] = "the weights written by save()"
@@ -265,7 +265,7 @@ class Encoder(abc.ABC):
         config = self.config_class() if config is None else config
         if type(config) is not self.config_class:
             raise TypeError(f"{type(self).__name__} needs a {self.config_class.__name__}, got {type(config).__name__}")
-        self.config = config
+        self.config: EncoderConfig = config
         self.layout: LayoutDicts | None = None if layout is None else canonical_layout(layout)
         self.env_id = env_id
         self.standardiser: Standardiser | None = None
@@ -402,9 +402,9 @@ class Encoder(abc.ABC):
 
     def decode(self, Z: np.ndarray, *, raw: bool = False) -> np.ndarray:
         """Reconstructions of codes: (n, Z) -> (n, I) float32, z-scored (default) or raw units (``raw=True``)."""
-        self._require_fitted()
+        st = self._require_fitted()
         Xn = _run(self._decoder_net(), as_observations(Z, "Z", self.latent_dim))
-        return self.standardiser.invert(Xn) if raw else Xn  # type: ignore[union-attr]
+        return st.invert(Xn) if raw else Xn
 
     def reconstruct(self, X: np.ndarray, *, raw: bool = False) -> np.ndarray:
         """``decode(encode(X))``: raw (n, I) -> (n, I) float32, z-scored (default) or raw units."""
@@ -541,7 +541,7 @@ class Encoder(abc.ABC):
         warnings.warn("Encoder.load is deprecated; use musclewalk.encoders.load_encoder", DeprecationWarning,
                       stacklevel=2)
         directory = Path(directory)
-        meta = read_artifact_meta(directory, _defined_kinds(Encoder))
+        meta = read_artifact_meta(directory, _defined_kinds(Encoder))  # type: ignore[type-abstract]
         target = _defined_kinds(cls).get(meta["kind"])
         if target is None:
             raise TypeError(f"{directory} holds a {meta['kind']!r} encoder, not {cls.kind!r}")

@@ -42,7 +42,7 @@ class FrozenEncoderExtractor(BaseFeaturesExtractor):
 
     def __init__(
         self,
-        observation_space: gym.Space,
+        observation_space: gym.Space[Any],
         encoder_dir: str | os.PathLike[str],
         expected_layout: LayoutLike | None = None,
         passthrough: int = 0,

@@ -25,6 +25,9 @@ def mlp(dims: Sequence[int], activation: str, activate_last: bool = False) -> nn
 class Standardise(nn.Module):
     """``(x - mean) / std`` with fixed buffers; x: (n, I) raw units -> (n, I) z-scored (dimensionless)."""
 
+    mean: torch.Tensor
+    std: torch.Tensor
+
     def __init__(self, mean: np.ndarray, std: np.ndarray) -> None:
         super().__init__()
         self.register_buffer("mean", torch.as_tensor(np.asarray(mean, dtype=np.float32)).clone())

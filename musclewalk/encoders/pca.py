@@ -8,6 +8,7 @@ fixed linear torch modules, so PCA codes go through the same frozen pipeline as 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import joblib
 import numpy as np
@@ -29,8 +30,8 @@ class PCAEncoder(Encoder):
     weights_file = "pca.joblib"
     weights_format = "a fitted scikit-learn PCA written by joblib.dump"
 
-    def __init__(self, config: PCAConfig | None = None, **kwargs: object) -> None:
-        super().__init__(config, **kwargs)  # type: ignore[arg-type]
+    def __init__(self, config: PCAConfig | None = None, **kwargs: Any) -> None:
+        super().__init__(config, **kwargs)
         self.pca: PCA | None = None
 
     def _fit_normalised(self, Xn: np.ndarray, Xn_val: np.ndarray | None, callback: EpochCallback | None) -> None:

@@ -13,7 +13,7 @@ code is the posterior mean ``mu`` (``encode``), and validation losses/metrics al
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import torch
@@ -95,7 +95,7 @@ class VAEEncoder(TorchEncoder):
         return loss, {"recon": recon, "kl": kl, "mse": nn.functional.mse_loss(x_hat, x)}
 
     def _code_net(self) -> nn.Module:
-        enc = self._require_model()["encoder"]
+        enc = cast(GaussianEncoder, self._require_model()["encoder"])
         return nn.Sequential(*enc.trunk, enc.mu)
 
     def encode_distribution(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

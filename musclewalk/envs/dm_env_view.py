@@ -158,7 +158,7 @@ class DmEnvView(dm_env.Environment):
             (name, specs.Array(shape=(sl.stop - sl.start,), dtype=self._obs_dtype, name=name))
             for name, sl in self._blocks)
 
-        muscles = getattr(env.unwrapped, "muscles", None)
+        muscles: Any = getattr(env.unwrapped, "muscles", None)
         per_muscle = muscles is not None and act_space.shape == (len(muscles),)
         self.action_names: tuple[str, ...] | None = tuple(muscles) if per_muscle else None
         self._action_spec = specs.BoundedArray(

@@ -15,9 +15,9 @@ recorded layout or size is not the expected one.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 #: The 13 bodies of the observation, in osim-rl order.
 BODIES: tuple[str, ...] = ("pelvis", "femur_r", "tibia_r", "talus_r", "calcn_r", "toes_r",
@@ -117,7 +117,8 @@ class ObservationLayout:
         blocks = []
         for it in items:
             start, stop = int(it["start"]), int(it["stop"])  # type: ignore[call-overload]
-            labels = tuple(str(x) for x in it.get("labels") or (str(k) for k in range(stop - start)))  # type: ignore[union-attr]
+            raw_labels = cast("Iterable[object]", it.get("labels") or (str(k) for k in range(stop - start)))
+            labels = tuple(str(x) for x in raw_labels)
             blocks.append(Block(str(it["name"]), start, stop, str(it.get("units", "")), labels))
         return cls(tuple(blocks))
 

@@ -439,6 +439,7 @@ def _encoder_policy_kwargs(path: Path, encoder: RunEncoder) -> dict[str, Any]:
         config = encoder.path.parent / CONFIG_FILE
         raise ValueError(f"{path}: the policy saved there has no frozen encoder, but {config} names the encoder "
                          f"{encoder.source!r}")
+    assert isinstance(kwargs, dict)  # fx is a dict only where kwargs is one
     return {**kwargs, "features_extractor_kwargs": {**fx, "encoder_dir": str(encoder.path.resolve())}}
 
 

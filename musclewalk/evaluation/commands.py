@@ -58,7 +58,7 @@ def _positive_int(text: str) -> int:
     return v
 
 
-def add_act_evaluation_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_act_evaluation_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``act evaluate`` and ``act render``."""
     e = sub.add_parser("evaluate", help="deterministic episodes: .mot/.npz rollouts, evaluation.json and .md",
                        description="Run deterministic episodes of a trained policy; write each rollout as an OpenSim "
@@ -85,7 +85,7 @@ def add_act_evaluation_commands(sub: argparse._SubParsersAction) -> None:  # typ
     r.set_defaults(func=_cmd_render)
 
 
-def add_compare_command(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_compare_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register the top-level ``compare``."""
     c = sub.add_parser("compare", help="tables and figures across runs (Markdown, CSV, PNG)",
                        description="Compare evaluated runs: the study's Tables 4.2-4.4 side by side with its "
@@ -99,7 +99,7 @@ def add_compare_command(sub: argparse._SubParsersAction) -> None:  # type: ignor
     c.set_defaults(func=_cmd_compare)
 
 
-def add_exo_evaluate_command(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_exo_evaluate_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``exo evaluate`` (:mod:`musclewalk.evaluation.exo`) in the ``exo`` group's ``sub``."""
     e = sub.add_parser("evaluate", help="healthy unassisted vs impaired unassisted vs impaired assisted")
     e.add_argument("run", help="an exo train run folder")

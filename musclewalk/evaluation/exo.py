@@ -33,7 +33,7 @@ import dataclasses
 import os
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -43,6 +43,9 @@ from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.envs.rollout import Rollout, record_episode
 from musclewalk.evaluation.evaluate import episode_metrics, portable_path
 from musclewalk.motion.gait_metrics import heel_strikes_from_grf, nanmean, segment_cycles
+
+if TYPE_CHECKING:
+    from musclewalk.exo.env import ExoWalkEnv
 
 FloatArray = NDArray[np.float64]
 
@@ -56,7 +59,7 @@ EVALUATION_JSON, EVALUATION_MD, CYCLES_PNG = "exo_evaluation.json", "exo_evaluat
 ROLLOUT_DIR = "rollouts"
 
 
-class _FixedPhase(gym.Wrapper):  # type: ignore[type-arg]
+class _FixedPhase(gym.Wrapper):
     """Resets at the reference phase :attr:`phase` (None: the env's own choice)."""
 
     def __init__(self, env: gym.Env) -> None:
@@ -70,7 +73,7 @@ class _FixedPhase(gym.Wrapper):  # type: ignore[type-arg]
         return self.env.reset(seed=seed, options=opts)
 
 
-class _WearerDriven(gym.Wrapper):  # type: ignore[type-arg]
+class _WearerDriven(gym.Wrapper):
     """A walking env whose actions come from the wearer's own controller, restarted at every reset."""
 
     def __init__(self, env: gym.Env, controller: Any) -> None:
@@ -240,7 +243,7 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
                                          max_episode_steps=steps))
             env: gym.Env = fixed
             policy = run.predict
-            healthy_effort = float(env.unwrapped.healthy_effort)
+            healthy_effort = float(cast("ExoWalkEnv", env.unwrapped).healthy_effort)
         else:
             walk = healthy_walk if cond == "healthy_unassisted" else WalkEnv(impaired_cfg)
             fixed = _FixedPhase(gym.wrappers.TimeLimit(walk, steps))
@@ -259,11 +262,12 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
                 tq = np.asarray(store["torque"]) if assisted else None
                 sp = np.asarray(store["speed"]) if assisted else None
                 tx = r.coordinate_names.index("pelvis_tx")
-                metabolic = metabolic_figures(np.asarray(store["obs"]), env.unwrapped.physics, healthy_mass,
+                u: Any = env.unwrapped  # a WalkEnv or an ExoWalkEnv
+                metabolic = metabolic_figures(np.asarray(store["obs"]), u.physics, healthy_mass,
                                               human_mass, float(r.coordinates[-1, tx] - r.coordinates[0, tx]), dt)
                 series = _angles(r)
                 if tq is not None:
-                    coords = env.unwrapped.device.coordinates
+                    coords = u.device.coordinates
                     series.update({f"exo_{c}": tq[:, k] for k, c in enumerate(coords)})
                 eps.append((r, tq, sp, metabolic))
                 cyc.append(_cycles(r, series))
@@ -283,12 +287,12 @@ def exo_evaluate(run_dir: str | os.PathLike[str], wearer: str | None = None, *, 
         "speed_band_m_s": list(SPEED_BAND_M_S), "conditions": {},
     }
     for cond in CONDITIONS:
-        eps = [{**exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, dt, seconds), **met}
-               for r, tq, sp, met in results[cond]]
+        ep_metrics = [{**exo_episode_metrics(r, healthy_effort, tq, sp, coords_all, dt, seconds), **met}
+                      for r, tq, sp, met in results[cond]]
         report["conditions"][cond] = {
-            "summary": {**_summary(eps), "cycle_rmse_to_healthy_deg":
+            "summary": {**_summary(ep_metrics), "cycle_rmse_to_healthy_deg":
                         cycle_rmse_sum(cycles[cond], cycles["healthy_unassisted"])},
-            "episode_list": eps,
+            "episode_list": ep_metrics,
             "mean_cycles": {k: v.tolist() for k, v in cycles[cond].items()},
         }
     path = atomic_write_json(out_dir / EVALUATION_JSON, report)

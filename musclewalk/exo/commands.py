@@ -16,10 +16,10 @@ from collections.abc import Callable
 from typing import Any
 
 #: ``sub`` -> None: registers a command in it.
-Register = Callable[[argparse._SubParsersAction], None]  # type: ignore[type-arg]
+Register = Callable[["argparse._SubParsersAction[argparse.ArgumentParser]"], None]
 
 
-def add_exo_commands(sub: argparse._SubParsersAction, *, add_train_parser: Callable[..., Any],  # type: ignore[type-arg]
+def add_exo_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser], *, add_train_parser: Callable[..., Any],
                      add_evaluate_command: Register) -> None:
     """Register ``exo train`` and ``exo evaluate`` in the ``exo`` group's ``sub``, with what the CLI hands in
     (commands of higher floors than exo's): ``add_train_parser`` (``musclewalk.training.commands``: the PPO

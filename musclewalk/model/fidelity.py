@@ -102,9 +102,9 @@ def isometric_points(model: mujoco.MjModel, path: str | Path) -> list[IsometricP
         idx = [names.index(m) for m in mus]
         arms, lengths = [], []
         for m in mus:
-            length, arm = path_length_and_moment_arm(model, data, m, coord, stepper.knee_paths)
-            arms.append(arm)
-            lengths.append(length)
+            length_m, arm_m = path_length_and_moment_arm(model, data, m, coord, stepper.knee_paths)
+            arms.append(arm_m)
+            lengths.append(length_m)
         force, arm, length = (np.array([float(r[k]) for r in rows]) for k in
                               ("tendon_force_N", "moment_arm_m", "mtu_length_m"))
         out.append(IsometricPoint(coord, value, act, mus, force, stepper.fiber[T.FB_TENDON, idx].copy(),
@@ -159,7 +159,7 @@ class StepResponse:
     t50_off_opensim: float
 
 
-def _crossing(t: FloatArray, a: FloatArray, level: float, rising: bool) -> float:
+def _crossing(t: NDArray[np.floating], a: FloatArray, level: float, rising: bool) -> float:
     k = int(np.flatnonzero(a >= level if rising else a <= level)[0])
     return float(t[k - 1] + (level - a[k - 1]) / (a[k] - a[k - 1]) * (t[k] - t[k - 1]))
 

@@ -471,7 +471,7 @@ def _muscle(ctx: _Ctx, el: etree._Element, bodies: set[str], coords: set[str]) -
             defaulted.append(f)
         vals[f] = ctx.number(el, f, dv)
     return Muscle(name=el.get("name", ""), type=el.tag, path=points, defaulted=tuple(defaulted),
-                  **vals)  # type: ignore[arg-type]
+                  **vals)
 
 
 def _clf(ctx: _Ctx, el: etree._Element, coords: dict[str, Coordinate]) -> CoordinateLimitForce:

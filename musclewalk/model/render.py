@@ -121,7 +121,7 @@ def write_animation(frames: list[np.ndarray], path: str | os.PathLike[str], fps:
             ax = fig.add_axes((0, 0, 1, 1))
             ax.axis("off")
             im = ax.imshow(frames[0])
-            writer = animation.FFMpegWriter(fps=fps)
+            writer = animation.FFMpegWriter(fps=fps)  # type: ignore[arg-type]  # stubs say int; ffmpeg takes a rate
             with writer.saving(fig, tmp, dpi=100):
                 for f in frames:
                     im.set_data(f)

@@ -214,7 +214,8 @@ class ThelenStepper(HillStepper):
                        np.ascontiguousarray(kp.grid), kp.dl, kp.dr, np.zeros(model.nv))
 
     def _run(self, compensate: int) -> None:
-        self._T.prepare(*self._args, compensate, *self._targs)
+        # mypy cannot place the arguments of two *-tuples around a positional one
+        self._T.prepare(*self._args, compensate, *self._targs)  # type: ignore[arg-type]
 
     def forward(self) -> None:
         self.fiber[self._T.FB_LENGTH] = 0.0  # a reset: start the equilibrium solve afresh

@@ -36,6 +36,7 @@ activating); the activation is kept in ``[minimum_activation, 1]`` (OpenSim repo
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numba import njit
@@ -66,6 +67,9 @@ from musclewalk.model.muscle_kernels import (
     begin_bounds,
     finish_bounds,
 )
+
+if TYPE_CHECKING:
+    import mujoco
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.intp]
@@ -450,7 +454,7 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
             d[plan[P_QFRC] + j] += extra[j]
 
 
-def thelen_parameters(model: object) -> FloatArray:
+def thelen_parameters(model: mujoco.MjModel) -> FloatArray:
     """The Thelen parameter table (shape ``(nu, TP_SIZE)``, ``TP_*`` columns) of a model built by
     :mod:`musclewalk.model.build` (its ``opensim_muscle_*`` and ``opensim_thelen_*`` numerics).
 
@@ -463,14 +467,14 @@ def thelen_parameters(model: object) -> FloatArray:
     from musclewalk.model.build import THELEN_PARAMETERS, THELEN_PARAMETERS_PREFIX
     from musclewalk.model.fiber import muscle_parameters
 
-    mp = muscle_parameters(model)  # type: ignore[arg-type]
+    mp = muscle_parameters(model)
     out = np.zeros((len(mp.names), TP_SIZE))
     for i, name in enumerate(mp.names):
         key = THELEN_PARAMETERS_PREFIX + name
         if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, key) < 0:
             raise KeyError(f"model has no numeric {key!r}: rebuild the MJCF with this musclewalk (`musclewalk model "
                            "build`) for the elastic-tendon physics")
-        t = dict(zip(THELEN_PARAMETERS, np.asarray(model.numeric(key).data, dtype=np.float64)))  # type: ignore
+        t = dict(zip(THELEN_PARAMETERS, np.asarray(model.numeric(key).data, dtype=np.float64)))
         lopt = mp.optimal_fiber_length[i]
         height = lopt * np.sin(mp.pennation_angle_at_optimal[i])
         out[i, TP_F0] = mp.max_isometric_force[i]

@@ -254,7 +254,8 @@ def _trial_cycles(table: MotionTable, *, knee_flexion_positive: bool, mirror_lef
             candidates.append(GaitCycle(side, float(a), float(b), advance(a, b)))
     if not candidates and one_step and mirror_left:
         # one step: a strike of one foot, then the other's (0.25..1.0 s later), mirrored into a full cycle
-        for side, other in (("r", "l"), ("l", "r")):
+        pairs: tuple[tuple[Literal["r", "l"], Literal["r", "l"]], ...] = (("r", "l"), ("l", "r"))
+        for side, other in pairs:
             for a in strikes[side]:
                 later = strikes[other][strikes[other] > a]
                 if later.size and 0.25 <= later[0] - a <= 1.0:
@@ -552,7 +553,7 @@ class ReferenceMotion:
     @classmethod
     def from_mot(cls, path: str | os.PathLike[str], **kwargs: object) -> ReferenceMotion:
         """:meth:`from_table` on :func:`~musclewalk.motion.mot.read_mot` ``(path)``; kwargs as there."""
-        return cls.from_table(read_mot(path), **kwargs)  # type: ignore[arg-type]
+        return cls.from_table(read_mot(path), **kwargs)
 
 
 def load_default(data_dir: str | os.PathLike[str] | None = None) -> ReferenceMotion:

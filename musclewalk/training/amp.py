@@ -50,7 +50,7 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -158,6 +158,10 @@ class Discriminator(nn.Module):
     (SB3 ``RunningMeanStd``'s parallel update) and are part of ``state_dict``.
     """
 
+    obs_mean: torch.Tensor
+    obs_var: torch.Tensor
+    obs_count: torch.Tensor
+
     def __init__(self, n_features: int, hidden_sizes: tuple[int, ...] = (256, 256), activation: str = "relu",
                  normalize_input: bool = True, norm_eps: float = 1e-6) -> None:
         super().__init__()
@@ -258,7 +262,7 @@ def discriminator_loss(disc: Discriminator, reference: torch.Tensor, policy: tor
     grad_sq = grad.square().sum(-1).mean()
     gp = 0.5 * config.grad_penalty_weight * grad_sq
     logit = config.logit_reg_weight * disc.head.weight.square().sum()
-    decay = config.weight_decay * sum(w.square().sum() for w in disc.weights())
+    decay = config.weight_decay * cast(torch.Tensor, sum(w.square().sum() for w in disc.weights()))  # >= 1 weight
     total = task + gp + logit + decay
     return {"loss": total, "task_loss": task, "grad_penalty": gp, "logit_reg": logit, "weight_decay": decay,
             "d_ref": d_ref.detach(), "d_pol": d_pol.detach(), "grad_norm_sq": grad_sq.detach()}
@@ -485,7 +489,7 @@ def amp_checkpoint_for(model_path: str | os.PathLike[str]) -> Path:
 
 
 # -- environment side ------------------------------------------------------------------------------------------
-class AMPFeatures(gym.Wrapper):  # type: ignore[type-arg]
+class AMPFeatures(gym.Wrapper):
     """Adds ``info["amp_features"]`` (``phi`` of the state after ``reset`` / ``step``, shape ``(n_features,)``,
     float64) and ``info["amp_valid"]`` to a walking env (``env.unwrapped.physics``).
 
@@ -494,7 +498,7 @@ class AMPFeatures(gym.Wrapper):  # type: ignore[type-arg]
     ``info["sim_unstable"]`` (MuJoCo reset its state) repeats the previous ``phi`` with ``amp_valid=False``.
     """
 
-    def __init__(self, env: gym.Env) -> None:  # type: ignore[type-arg]
+    def __init__(self, env: gym.Env) -> None:
         super().__init__(env)
         self.physics = env.unwrapped.physics  # type: ignore[attr-defined]
         self.feature_map = AMPFeatureMap(self.physics.model)

@@ -23,7 +23,7 @@ def atomic_save(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]
     return atomic_write(path, write)
 
 
-def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path], None] | None = None) -> Path:
+def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path], object] | None = None) -> Path:
     """Save an SB3 model atomically, after its VecNormalize statistics (``vecnormalize_for(path)``, if it trains
     on a VecNormalize) and ``extra(path)`` (a reward plugin's state): a model file present means its companions
     are complete."""
@@ -78,7 +78,7 @@ class AtomicCheckpointCallback(BaseCallback):
     """
 
     def __init__(self, run_dir: str | os.PathLike[str], freq: int, keep: int = 3,
-                 extra: Callable[[Path], None] | None = None, verbose: int = 0) -> None:
+                 extra: Callable[[Path], object] | None = None, verbose: int = 0) -> None:
         super().__init__(verbose)
         self.extra = extra
         self.dir = Path(run_dir) / CHECKPOINT_DIR
@@ -124,7 +124,7 @@ class CriticWarmupCallback(BaseCallback):
         self.frozen: bool | None = None
 
     def _actor_parameters(self) -> list[Any]:
-        pol = self.model.policy
+        pol: Any = self.model.policy  # an ActorCriticPolicy (action_net, mlp_extractor)
         params = list(pol.action_net.parameters()) + list(pol.mlp_extractor.policy_net.parameters())
         return params + [pol.log_std] if hasattr(pol, "log_std") else params
 

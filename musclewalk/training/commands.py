@@ -78,14 +78,14 @@ def _cmd_train(a: argparse.Namespace) -> int:
     return 0
 
 
-def add_act_training_commands(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_act_training_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Register ``act train``."""
     add_train_parser(sub, "train", "train a PPO walking policy (raw or frozen-encoder observations)", __doc__,
                      default_preset="walk")
 
 
-def add_train_parser(sub: argparse._SubParsersAction, name: str, help: str, description: str | None,  # type: ignore[type-arg]
-                     default_preset: str) -> argparse.ArgumentParser:
+def add_train_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser], name: str, help: str,
+                     description: str | None, default_preset: str) -> argparse.ArgumentParser:
     """A PPO training command (``act train``, ``exo train``): every TrainConfig field as an option, the
     preset ``default_preset`` unless ``--preset`` or the config file names one."""
     from musclewalk.configs import add_dataclass_arguments

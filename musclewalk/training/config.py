@@ -43,10 +43,10 @@ import dataclasses
 import math
 import os
 import typing
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 ACTION_TRANSFORMS = ("clip", "tanh")
 OBS_NORMALIZATIONS = ("auto", "vecnormalize", "none")
@@ -317,7 +317,7 @@ def policy_kwargs(config: TrainConfig | Mapping[str, Any], encoder_dir: str | os
     from torch import nn
 
     get = (lambda k: getattr(config, k)) if isinstance(config, TrainConfig) else (
-        lambda k: config.get(k, _DEFAULTS[k]))  # type: ignore[union-attr]
+        lambda k: config.get(k, _DEFAULTS[k]))
     act = {"tanh": nn.Tanh, "relu": nn.ReLU, "elu": nn.ELU}[get("activation_fn")]
     kw: dict[str, Any] = {"net_arch": {"pi": [int(x) for x in get("pi_layers")],
                                        "vf": [int(x) for x in get("vf_layers")]},
@@ -349,5 +349,6 @@ def passthrough_size(env_id: str, env_kwargs: Mapping[str, Any]) -> int:
 PHASE_SIZE = 2
 
 
-_DEFAULTS: dict[str, Any] = {f.name: (f.default if f.default is not dataclasses.MISSING else f.default_factory())
-                             for f in dataclasses.fields(TrainConfig)}  # type: ignore[misc]
+_DEFAULTS: dict[str, Any] = {f.name: (f.default if f.default is not dataclasses.MISSING
+                                      else cast("Callable[[], Any]", f.default_factory)())
+                             for f in dataclasses.fields(TrainConfig)}

@@ -27,12 +27,15 @@ import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_path
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 DEMO_FILE = "demonstrations.npz"
 BC_FILE = "bc.json"
@@ -179,7 +182,8 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
     ret_l: list[NDArray[np.float64]] = []
     lengths, speeds = [], []
     try:
-        vx = env.unwrapped.observation_layout.index("joint_vel", "pelvis_tx")
+        u: Any = env.unwrapped  # the walking env behind the wrappers
+        vx = u.observation_layout.index("joint_vel", "pelvis_tx")
         for e in range(episodes):
             obs, _ = env.reset(seed=seed + e, options={"phase": e / episodes})
             controller.reset(env, np.random.default_rng(seed + e))
@@ -217,8 +221,8 @@ def policy_actor(model: Any, deterministic: bool = True) -> Callable[[NDArray[np
     norm = venv.normalize_obs if isinstance(venv, VecNormalize) else (lambda o: o)
 
     def act(obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        a, _ = model.predict(norm(np.asarray(obs, dtype=np.float64)[None]).astype(np.float32),
-                             deterministic=deterministic)
+        x = cast("NDArray[np.float64]", norm(np.asarray(obs, dtype=np.float64)[None]))  # a Box space's array
+        a, _ = model.predict(x.astype(np.float32), deterministic=deterministic)
         return np.asarray(a[0], dtype=np.float32)
 
     return act
@@ -236,10 +240,11 @@ def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_
     venv = model.get_env()
     obs = demos.observations.astype(np.float64)
     if isinstance(venv, VecNormalize):
-        venv.obs_rms.mean = obs.mean(axis=0)
-        venv.obs_rms.var = obs.var(axis=0)
-        venv.obs_rms.count = float(len(obs))
-        obs = venv.normalize_obs(obs)
+        rms = cast("RunningMeanStd", venv.obs_rms)  # a Box observation space: one RunningMeanStd
+        rms.mean = obs.mean(axis=0)
+        rms.var = obs.var(axis=0)
+        rms.count = float(len(obs))
+        obs = cast("NDArray[np.float64]", venv.normalize_obs(obs))
     policy = model.policy
     device = policy.device
     x = torch.as_tensor(obs, dtype=torch.float32, device=device)

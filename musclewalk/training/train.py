@@ -136,7 +136,8 @@ def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
     try:
         meta = read_artifact_meta(encoder_dir, ENCODER_KINDS)
         # the encoder sees the physics' observation; a phase block (phase_observation) is joined to its code
-        encoded = env.unwrapped.physics.layout
+        u: Any = env.unwrapped  # the walking env behind the wrappers
+        encoded = u.physics.layout
         layout = encoded if meta.get("layout") is not None else None
         load_encoder(encoder_dir, expected_layout=layout, expected_input_dim=encoded.size)
     finally:

@@ -23,7 +23,7 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -78,7 +78,7 @@ class TermMeans:
         return {k: float(self.sum[j] / self.n[j]) if self.n[j] else math.nan for j, k in enumerate(self.terms)}
 
 
-class RewardTermStats(gym.Wrapper):  # type: ignore[type-arg]
+class RewardTermStats(gym.Wrapper):
     """Adds the episode means of the reward terms to the info of an episode's last step (``ep_<term>``; a term
     missing on a step -- the raw terms on a ``sim_unstable`` step -- is left out of its mean, NaN if never seen;
     ``ep_sim_unstable`` is 1.0 if any step was unstable)."""
@@ -92,7 +92,7 @@ class RewardTermStats(gym.Wrapper):  # type: ignore[type-arg]
         self._stats.reset()
         return self.env.reset(**kwargs)
 
-    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         self._stats.add(info)
         if terminated or truncated:
@@ -130,8 +130,9 @@ def make_vec_env(config: TrainConfig, run_dir: str | os.PathLike[str] | None, *,
     mon = None if run_dir is None else Path(run_dir) / MONITOR_DIR
     if mon is not None:
         mon.mkdir(parents=True, exist_ok=True)
-    fns = [functools.partial(_worker_env, config, None if mon is None else str(mon / f"{session}{i}"), env_wrapper)
-           for i in range(config.n_envs)]
+    fns: list[Callable[[], gym.Env]] = [
+        functools.partial(_worker_env, config, None if mon is None else str(mon / f"{session}{i}"), env_wrapper)
+        for i in range(config.n_envs)]
     venv = SubprocVecEnv(fns) if config.vec_env == "subproc" else DummyVecEnv(fns)
     venv.seed(config.seed if seed is None else seed)
     return venv
@@ -144,7 +145,7 @@ class RewardPlugin:
     env_wrapper: Callable[[gym.Env], gym.Env] | None = None
     wrap_vec_env: Callable[[Any], Any] | None = None
     callbacks: list[Any] = field(default_factory=list)
-    save: Callable[[Path], None] | None = None
+    save: Callable[[Path], object] | None = None
 
 
 #: Reward plugins by ``TrainConfig.reward``, as ``"module:function"``; ``'imitation'`` and ``'goal'`` need none

@@ -208,8 +208,8 @@ def path_lengths(model: mujoco.MjModel, data: mujoco.MjData, p: ConditionalPathP
         for key, site in (("opensim", at_point if active else None), ("retract", fitted),
                           ("always", at_point), ("never", None)):
             pts = [site if o is None else o for o in others]
-            pts = [x for x in pts if x is not None]
-            lengths[key].append(float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:]))))
+            present = [x for x in pts if x is not None]
+            lengths[key].append(float(sum(np.linalg.norm(b - a) for a, b in zip(present, present[1:]))))
     return {key: np.asarray(v) for key, v in lengths.items()}
 
 

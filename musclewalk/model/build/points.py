@@ -45,7 +45,7 @@ class MovingAxis(NamedTuple):
     m in the body frame, pivot-corrected where needed) and the coordinate's reference value (rad or m)."""
 
     name: str
-    index: int
+    index: int  # type: ignore[assignment]  # the field shadows tuple.index
     coordinate: str
     function: Function
     q0: float

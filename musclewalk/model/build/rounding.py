@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 def sig(x: float, digits: int = 10) -> float:
@@ -14,6 +15,6 @@ def sig(x: float, digits: int = 10) -> float:
     return float(f"{x:.{digits}g}")
 
 
-def sigv(v: object, digits: int = 10) -> list[float]:
+def sigv(v: ArrayLike, digits: int = 10) -> list[float]:
     """:func:`sig` of every element of ``v`` (any array-like, flattened), as a list."""
-    return [sig(float(x), digits) for x in np.ravel(v)]  # type: ignore[arg-type]
+    return [sig(float(x), digits) for x in np.ravel(v)]
