@@ -7,6 +7,7 @@ from musclewalk.cli import main
 from musclewalk.model.assets import MODELS
 
 
+@pytest.mark.slow
 def test_model_build_writes_the_committed_file(tmp_path, capsys):
     out = tmp_path / "m.xml"
     assert main(["model", "build", "--osim", str(MODELS["gait14dof22musc_planar"][1]), "--out", str(out)]) == 0
@@ -29,6 +30,7 @@ def test_model_info(capsys):
     assert "vasti_r" in out and "muscles: 22" in out
 
 
+@pytest.mark.slow
 def test_demo_end_to_end(tmp_path, capsys):
     args = ["demo", "--out", str(tmp_path), "--seconds", "1.0", "--episodes", "16", "--max-episode-steps", "100",
             "--ae-epochs", "2", "--latent-epochs", "2", "--ppo-timesteps", "512", "--n-envs", "2", "--n-steps",

@@ -396,7 +396,7 @@ class ReflexController:
         self.env_id = env_id or params.env_id
         self.env_kwargs = dict(params.env_kwargs if env_kwargs is None else env_kwargs)
         self.frontal = params.dimension == 3
-        self._p = dict(params.values)
+        self._params = dict(params.values)
         self._env: Any = None
         self.reader: SensorReader | None = None
         self.phases: dict[str, LegPhase] = {}
@@ -431,7 +431,7 @@ class ReflexController:
         weight = float(np.sum(u.physics.model.body_mass)) * GRAVITY
         self.reader = SensorReader(u.observation_layout, muscles, fmax, weight, self.frontal)
         f = dict(zip(muscles, fmax))
-        self._p["_planar_add"] = PLANAR_ABD * f["add_r"] / f["abd_r"] if f["abd_r"] > 0 else PLANAR_ABD
+        self._params["_planar_add"] = PLANAR_ABD * f["add_r"] / f["abd_r"] if f["abd_r"] > 0 else PLANAR_ABD
         self._order = [(m.rsplit("_", 1)[1], {v: k for k, v in MUSCLE_GROUPS.items()}[m.rsplit("_", 1)[0]])
                        for m in muscles]
         self._env = u
@@ -451,12 +451,12 @@ class ReflexController:
             if not (legs["r"].contact or legs["l"].contact):  # no ground force yet: the lower foot stands
                 low = min(SIDES, key=lambda s: legs[s].foot_height)
                 legs = {s: replace(legs[s], contact=s == low, contact_contra=s != low) for s in SIDES}
-            cmd0 = leg_commands(self._p, body, legs)
+            cmd0 = leg_commands(self._params, body, legs)
             self.phases = {s: LegPhase.start(legs[s].contact, legs[s], cmd0[s]) for s in SIDES}
-        cmd = leg_commands(self._p, body, legs)
+        cmd = leg_commands(self._params, body, legs)
         for s in SIDES:
             self.phases[s] = update_phase(self.phases[s], legs[s], cmd[s])
-            self.stimulation[s] = leg_stimulation(self._p, legs[s], body, self.phases[s], cmd[s], s, self.frontal)
+            self.stimulation[s] = leg_stimulation(self._params, legs[s], body, self.phases[s], cmd[s], s, self.frontal)
         st = self.stimulation
         return np.array([st[side][group] for side, group in self._order], dtype=np.float32)
 

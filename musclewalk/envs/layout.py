@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any, Protocol, TypeAlias, cast, runtime_checkable
 
 #: The 13 bodies of the observation, in osim-rl order.
 BODIES: tuple[str, ...] = ("pelvis", "femur_r", "tibia_r", "talus_r", "calcn_r", "toes_r",
@@ -179,8 +179,31 @@ BlockDict = dict[str, Any]
 optionally ``"labels": [str, ...]`` (one per element)."""
 LayoutDicts = list[BlockDict]
 """A layout in the stored form (what :func:`canonical_layout` returns, JSON-ready)."""
-LayoutLike = Any
-"""What layout arguments accept: a list of block dicts (or block objects), or an object with ``to_list()``."""
+
+
+class BlockLike(Protocol):
+    """A block given as an object: attributes ``name``, ``start``, ``stop``, ``units`` (optionally ``labels``),
+    e.g. :class:`Block`."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def start(self) -> int: ...
+    @property
+    def stop(self) -> int: ...
+    @property
+    def units(self) -> str: ...
+
+
+@runtime_checkable
+class SupportsToList(Protocol):
+    """A layout object that gives its stored form with ``to_list()``, e.g. :class:`ObservationLayout`."""
+
+    def to_list(self) -> Sequence[Mapping[str, Any]]: ...
+
+
+LayoutLike: TypeAlias = SupportsToList | Sequence[Mapping[str, Any] | BlockLike]
+"""What layout arguments accept: a sequence of block dicts (or block objects), or an object with ``to_list()``."""
 _BLOCK_KEYS = ("name", "start", "stop", "units")
 
 
@@ -211,9 +234,8 @@ def canonical_layout(layout: LayoutLike) -> LayoutDicts:
     :class:`ObservationLayout`). Returns ``[{"name", "start", "stop", "units"[, "labels"]}, ...]``; a block
     without those keys, or with ``start >= stop`` or a negative ``start``, is a ValueError naming it.
     """
-    if hasattr(layout, "to_list"):
-        layout = layout.to_list()
-    return [_block_dict(i, b) for i, b in enumerate(layout)]
+    blocks = layout.to_list() if isinstance(layout, SupportsToList) else layout
+    return [_block_dict(i, b) for i, b in enumerate(blocks)]
 
 
 def layout_size(layout: LayoutLike) -> int:
@@ -262,7 +284,7 @@ def check_compatible(
     subject: str,
     layout: LayoutDicts | None,
     input_dim: int,
-    expected_layout: LayoutLike = None,
+    expected_layout: LayoutLike | None = None,
     expected_input_dim: int | None = None,
 ) -> None:
     """Raise :class:`LayoutMismatchError` if an artifact (its recorded canonical ``layout``, or None if it records

@@ -198,7 +198,7 @@ class ThelenStepper(HillStepper):
         #: OpenSim's knee paths for the muscles crossing a knee (:mod:`musclewalk.model.paths`)
         self.knee_paths = kp = KneePaths(model)
         super().__init__(model, data)
-        self._T = T
+        self._thelen_module = T
         #: shape ``(nu, thelen.TP_SIZE)``: the Thelen parameters per actuator (``thelen.TP_*``)
         self.thelen = tprm
         #: shape ``(thelen.FB_SIZE, nu)``: the fibre state (``thelen.FB_*``: fibre tension N, fibre length m,
@@ -215,10 +215,10 @@ class ThelenStepper(HillStepper):
 
     def _run(self, compensate: int) -> None:
         # mypy cannot place the arguments of two *-tuples around a positional one
-        self._T.prepare(*self._args, compensate, *self._targs)  # type: ignore[arg-type]
+        self._thelen_module.prepare(*self._args, compensate, *self._targs)  # type: ignore[arg-type]
 
     def forward(self) -> None:
-        self.fiber[self._T.FB_LENGTH] = 0.0  # a reset: start the equilibrium solve afresh
+        self.fiber[self._thelen_module.FB_LENGTH] = 0.0  # a reset: start the equilibrium solve afresh
         super().forward()
 
 

@@ -122,7 +122,7 @@ class TrainConfig:
     seed: int = field(default=42, metadata={"help": "seed of PPO, the action noise and the environments"})
     n_envs: int = field(default=16, metadata={"help": "parallel environments"})
     vec_env: str = field(default="dummy", metadata={
-        "help": "'dummy' (all envs in this process; fastest on 2 cores) or 'subproc' (one process per env)"})
+        "help": "'dummy' (all envs in this process) or 'subproc' (one process per env)"})
     # -- PPO ---------------------------------------------------------------------------------------------------
     total_timesteps: int = field(default=3_000_000, metadata={"help": "environment steps in all"})
     n_steps: int = field(default=1024, metadata={"help": "steps per environment per rollout"})
@@ -142,8 +142,7 @@ class TrainConfig:
     activation_fn: str = field(default="tanh", metadata={"help": "MLP activation: 'tanh', 'relu' or 'elu'"})
     device: str = field(default="cpu", metadata={"help": "torch device of the policy"})
     torch_threads: int = field(default=1, metadata={
-        "help": "torch intra-op threads (process-wide; 0: torch's default). 1 is fastest for these small MLPs, "
-                "and far faster on a busy machine (2 threads: 205 vs 946 env steps/s on 2 shared cores)"})
+        "help": "torch intra-op threads (process-wide; 0: torch's default); 1 suits these small MLPs"})
     # -- bookkeeping -------------------------------------------------------------------------------------------
     checkpoint_freq: int = field(default=500_000, metadata={
         "help": "env steps between checkpoints (taken at the first rollout boundary past each multiple)"})

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from musclewalk.datasets.collect import CollectConfig, collect
-
-TINY = CollectConfig(episodes=3, max_episode_steps=40, episodes_per_shard=1, seed=7, progress=False)
+from musclewalk.datasets.collect import collect
+from tests.datasets._helpers import TINY
 
 
 @pytest.fixture(scope="session")

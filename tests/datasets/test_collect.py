@@ -13,7 +13,7 @@ from musclewalk.datasets.collect import (
     shard_path,
 )
 from musclewalk.envs.layout import ObservationLayout
-from tests.datasets.conftest import TINY
+from tests.datasets._helpers import TINY
 
 
 def test_tiny_dataset_shapes_dtype_provenance(tiny_dataset):

@@ -14,7 +14,7 @@ import pytest
 
 from musclewalk.cli import main
 from musclewalk.datasets.collect import DATASET_FILE, collect, load_dataset, shard_path
-from tests.datasets.conftest import TINY
+from tests.datasets._helpers import TINY
 
 
 def _truncate(path: Path) -> None:

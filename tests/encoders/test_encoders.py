@@ -9,6 +9,7 @@ import pytest
 import torch
 from sklearn.decomposition import PCA
 
+from musclewalk import __version__
 from musclewalk.encoders import (
     AEConfig,
     AEEncoder,
@@ -24,7 +25,7 @@ from musclewalk.encoders import (
     reconstruction_stats,
     vae_loss,
 )
-from tests.encoders.conftest import ENV_ID, LAYOUT, OBS_DIM, TINY, synthetic_observations
+from tests.encoders._helpers import ENV_ID, LAYOUT, OBS_DIM, TINY, synthetic_observations
 
 KINDS = ["ae", "vae", "pca"]
 
@@ -80,7 +81,7 @@ def test_save_load_round_trip(fitted, artifacts, data, kind):
     meta = json.loads((path / "artifact.json").read_text())
     assert meta["kind"] == kind and meta["input_dim"] == OBS_DIM and meta["latent_dim"] == 66
     assert meta["layout"] == LAYOUT and meta["env_id"] == ENV_ID
-    assert meta["package_version"] == "0.1.0"
+    assert meta["package_version"] == __version__
     assert set(meta["metrics"]) >= {"train", "val"} and meta["metrics"]["val"]["n"] == 80
     assert sorted(p.name for p in path.iterdir()) == sorted(["artifact.json", "normalisation.npz", enc.weights_file])
     assert not [p for p in path.parent.iterdir() if p.name.startswith(".")]  # no temporary leftovers
@@ -301,6 +302,7 @@ def test_pca_whiten(data):
     np.testing.assert_allclose(enc.reconstruct(data["test"]), sk.inverse_transform(sk.transform(Xn)), atol=2e-4)
 
 
+@pytest.mark.slow
 def test_ae_learns_known_3d_structure():
     """40-dim linear embedding of a 3-D gaussian plus small noise: latent 3 suffices, test MSE << 1 (variance)."""
     A = np.random.default_rng(0).normal(size=(3, 40))
@@ -359,7 +361,10 @@ def test_metrics(fitted, data):
     np.testing.assert_allclose(val["mse_mean"], reconstruction_stats(enc, data["val"]).mean, rtol=1e-5)
 
 
-def test_extra_observations_generalise(fitted):
-    """Sanity: PCA's train error on the 10-D structured data is well below the variance (1 per dim)."""
+def test_pca_error_on_unseen_observations_stays_low(fitted):
+    """PCA's error on the 10-D structured data is well below the variance (1 per dim), on its training data and on
+    observations it has never seen (another seed of the same process)."""
     assert fitted["pca"].metrics["train"]["mse_mean"] < 0.2
-    assert synthetic_observations(4).shape == (4, OBS_DIM)
+    unseen = synthetic_observations(200, seed=9)
+    assert unseen.shape == (200, OBS_DIM)
+    assert fitted["pca"].evaluate(unseen).mean < 0.2

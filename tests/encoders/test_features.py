@@ -11,7 +11,7 @@ from torch import nn
 
 from musclewalk.encoders import EncoderMismatchError, load_encoder, make_encoder
 from musclewalk.encoders.features import FrozenEncoderExtractor, frozen_encoder_policy_kwargs
-from tests.encoders.conftest import LAYOUT, OBS_DIM, synthetic_observations
+from tests.encoders._helpers import LAYOUT, OBS_DIM, synthetic_observations
 
 BOX = gym.spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32)
 

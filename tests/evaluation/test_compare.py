@@ -6,11 +6,13 @@ import csv
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from musclewalk.cli import main
 from musclewalk.evaluation.compare import moving_average, read_monitor
 
 
+@pytest.mark.slow
 def test_compare_two_runs(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> None:
     out = tmp_path / "cmp"
     assert main(["compare", str(tiny_run), str(tiny_run_ae), "--out", str(out), "--episodes", "1"]) == 0

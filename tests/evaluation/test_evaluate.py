@@ -16,7 +16,7 @@ from musclewalk.envs.run_folder import read_run_config
 from musclewalk.evaluation.evaluate import load_evaluation, load_rollouts, run_label
 from musclewalk.motion.mot import read_mot
 
-from .conftest import ENV_ID, ENV_KWARGS, MAX_EPISODE_STEPS
+from ._helpers import ENV_ID, ENV_KWARGS, MAX_EPISODE_STEPS
 
 
 def test_rollout_matches_the_env_reward_and_reference(tmp_path: Path) -> None:

@@ -1,8 +1,11 @@
 import json
 
+import pytest
+
 from musclewalk.cli import main
 
 
+@pytest.mark.slow
 def test_exo_train_then_evaluate_tiny(tmp_path, capsys):
     run = tmp_path / "exo"
     args = ["exo", "train", "--out", str(run), "--n-envs", "2", "--n-steps", "64", "--batch-size", "64",
@@ -40,6 +43,7 @@ def test_exo_train_then_evaluate_tiny(tmp_path, capsys):
     assert read_mot(out / "rollouts" / "healthy_unassisted_000.mot").in_degrees
 
 
+@pytest.mark.slow
 def test_exo_evaluate_refuses_a_walking_run(tmp_path, capsys):
     run = tmp_path / "walk"
     assert main(["act", "train", "--env", "musclewalk/Walk2D-v2", "--out", str(run), "--n-envs", "1", "--n-steps",
@@ -60,6 +64,7 @@ def test_model_info_device_and_impairment(capsys):
     assert "unknown device 'knee'" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_exo_notebook_executes(tmp_path, monkeypatch):
     import os
     from pathlib import Path
@@ -89,6 +94,7 @@ def test_exo_notebook_executes(tmp_path, monkeypatch):
     assert "metabolic" in "".join(o.get("text", "") for o in outputs)
 
 
+@pytest.mark.slow
 def test_exo_train_through_a_frozen_encoder(tmp_path):
     """The encoder sees the wearer's 296 entries; the phase and the 3 x 2 device entries are joined to its code."""
     import numpy as np

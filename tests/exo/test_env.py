@@ -124,6 +124,7 @@ def test_every_exo_id_steps_within_its_spaces(env_id):
     env.close()
 
 
+@pytest.mark.slow
 def test_a_trained_walking_policy_as_the_wearer(tmp_path):
     from musclewalk.exo.wearer import PolicyWearer
     from musclewalk.training.config import TrainConfig

@@ -1,12 +1,8 @@
-from pathlib import Path
-
 import mujoco
 import pytest
 
 from musclewalk.model.assets import MODELS
 from musclewalk.model.osim import read_osim
-
-DATA = Path(__file__).resolve().parents[1] / "data"
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ import pytest
 
 from musclewalk.model.kinematics import mtu_length_and_moment_arm, set_coordinates
 
-from .conftest import DATA
+from ._helpers import DATA
 
 WALKING_DEG = {"hip_flexion": (-30, 60), "knee_angle": (-90, 0), "ankle_angle": (-30, 20), "hip_adduction": (-20, 15)}
 FULL_DEG = {"hip_flexion": (-30, 90), "knee_angle": (-120, 0), "ankle_angle": (-40, 20), "hip_adduction": (-30, 20)}

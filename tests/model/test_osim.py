@@ -10,7 +10,7 @@ from musclewalk.model.osim import (
     read_osim,
 )
 
-from .conftest import DATA
+from ._helpers import DATA
 
 
 def test_counts_and_names(osim3d):

@@ -16,7 +16,7 @@ from musclewalk.model.muscle import thelen_active_fl, thelen_fv, thelen_passive_
 from musclewalk.model.simulate import random_excitation, simulate, standing_state
 from musclewalk.model.stepping import ThelenStepper
 
-from .conftest import DATA
+from ._helpers import DATA
 
 
 @pytest.fixture(scope="module")

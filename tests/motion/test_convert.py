@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +19,11 @@ from musclewalk.motion.convert import (
 from musclewalk.motion.mot import read_mot
 
 DATA = imitation_data_dir()
-SHARED = Path(__file__).resolve().parents[3] / "shared" / "reference" / "gait"  # beside the repository, if any
+#: SHA-256 of the raw recordings as published (imitation_data/README.md names the sources and commits)
+RAW_SHA256 = {
+    "subject01_walk1_ik.mot": "1b58484bbee8307698dda2ac68c8ceaf50761d051dec12119188f4c358e2f42b",
+    "subject_walk_armless_coordinates.mot": "a155aaf7f4dc1e87e4b0e095fbb32b6b5cc0e28acc4cef6f56df3aaf8c034e37",
+}
 
 
 @pytest.mark.parametrize("conv", DEFAULT_CONVERSIONS, ids=lambda c: c.target)
@@ -67,10 +72,10 @@ def test_committed_files_are_reproducible(tmp_path: Path) -> None:
 
 
 def test_raw_files_are_byte_copies() -> None:
-    if not SHARED.is_dir():
-        pytest.skip("shared reference folder not available")
+    assert sorted(RAW_SHA256) == sorted(conv.source for conv in DEFAULT_CONVERSIONS)
     for conv in DEFAULT_CONVERSIONS:
-        assert (DATA / "raw" / conv.source).read_bytes() == (SHARED / conv.source).read_bytes()
+        digest = hashlib.sha256((DATA / "raw" / conv.source).read_bytes()).hexdigest()
+        assert digest == RAW_SHA256[conv.source], conv.source
 
 
 def test_wrong_knee_flag_is_rejected() -> None:

@@ -240,7 +240,7 @@ def test_wrapper_needs_amp_features(env2d):
 
 # -- PPO end to end ------------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("encoder", [False, True], ids=["raw", "pca-encoder"])
-def test_ppo_learns_with_amp(env2d, tmp_path, encoder):
+def test_ppo_with_amp_updates_logs_and_checkpoints(env2d, tmp_path, encoder):
     policy_kwargs: dict = {"net_arch": [16]}
     if encoder:  # a frozen encoder in front of the policy: the wrapper only touches rewards and infos
         from musclewalk.encoders import make_encoder

@@ -8,7 +8,7 @@ import pytest
 
 from musclewalk.cli import main
 from musclewalk.training.config import TrainConfig, load_train_config, policy_kwargs
-from tests.training.conftest import tiny_config
+from tests.training._helpers import tiny_config
 
 
 def test_study_preset_is_the_study_table():

@@ -16,7 +16,7 @@ import pytest
 from musclewalk.cli import main
 from musclewalk.training.run import load_run
 from musclewalk.training.train import TrainResult, train
-from tests.training.conftest import tiny_config
+from tests.training._helpers import tiny_config
 
 
 def _truncate(path: Path) -> None:

@@ -11,7 +11,7 @@ import pytest
 
 from musclewalk.envs.make import ExcitationAction, make_env
 from musclewalk.training import demonstrations as demo
-from tests.training.conftest import tiny_config
+from tests.training._helpers import tiny_config
 
 REFLEX = "assets/controllers/reflex_2d_1.25_v2.json"
 
@@ -67,6 +67,7 @@ def test_demonstrator_spec_is_checked(tmp_path):
         tiny_config(demonstrations="expert:x.json")
 
 
+@pytest.mark.slow
 def test_cloning_fits_the_reflex_walker(tmp_path):
     """A tiny run with demonstrations: the cached demonstrations answer the env's observations, cloning cuts the
     action error, and the cloned policy's mean action is near the demonstrated one."""

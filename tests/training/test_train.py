@@ -24,7 +24,7 @@ from musclewalk.training.config import TrainConfig
 from musclewalk.training.run import checkpoints, load_run, read_config
 from musclewalk.training.train import latest_state, resume, train
 from musclewalk.training.vec import MONITOR_KEYWORDS
-from tests.training.conftest import TINY, tiny_config
+from tests.training._helpers import TINY, tiny_config
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -140,7 +140,7 @@ _KILLABLE = """
 import sys, time
 import musclewalk.training.callbacks as cb
 from musclewalk.training.train import train
-from tests.training.conftest import tiny_config
+from tests.training._helpers import tiny_config
 step = cb.RewardTermsCallback._on_step
 def slow(self):
     time.sleep(0.01)
@@ -150,6 +150,7 @@ train(tiny_config(), sys.argv[1])
 """
 
 
+@pytest.mark.slow
 def test_resume_after_kill_9(tmp_path):
     run = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-c", _KILLABLE, str(run)], cwd=REPO,
@@ -270,6 +271,7 @@ def test_a_failed_start_leaves_nothing_that_blocks_a_re_run(tmp_path):
     assert res.num_timesteps == 64 and (run / "config.json").is_file()
 
 
+@pytest.mark.slow
 def test_critic_warmup_freezes_the_actor_only(tmp_path):
     """critic_warmup_steps: while frozen, PPO's updates leave the actor (policy branch, action head, log std)
     exactly as initialised and change the critic; past it, both learn."""

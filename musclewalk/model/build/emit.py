@@ -83,8 +83,8 @@ class Emitter:
     """
 
     def __init__(self, model: OsimModel, options: BuildOptions, decisions: Mapping[str, str] | None = None) -> None:
-        self.m = model
-        self.o = options
+        self.model = model
+        self.options = options
         self.decisions = dict(decisions or {})
         self.spec = mujoco.MjSpec()
         self.bodies: dict[str, mujoco.MjsBody] = {}
@@ -102,9 +102,9 @@ class Emitter:
     def emit(self) -> mujoco.MjSpec:
         """Emit everything (retractors unfitted) and return :attr:`spec`."""
         self.world()
-        for j in self.m.joints:
+        for j in self.model.joints:
             self.body(j)
-        if self.o.visuals:
+        if self.options.visuals:
             self.visuals()
         self.contact()
         self.muscles()
@@ -123,15 +123,15 @@ class Emitter:
     def compiler_and_options(self) -> None:
         """Radians, autolimits, explicit inertias; timestep (s), gravity (m/s^2), integrator, solver, cone."""
         s = self.spec
-        s.modelname = self.m.name
+        s.modelname = self.model.name
         s.compiler.degree = False
         s.compiler.autolimits = True
         s.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-        s.option.timestep = self.o.timestep
-        s.option.gravity = list(self.m.gravity)
-        s.option.integrator = integrator_enum(self.o.integrator)
-        s.option.iterations = self.o.solver_iterations
-        if not self.o.warmstart:
+        s.option.timestep = self.options.timestep
+        s.option.gravity = list(self.model.gravity)
+        s.option.integrator = integrator_enum(self.options.integrator)
+        s.option.iterations = self.options.solver_iterations
+        if not self.options.warmstart:
             s.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
         s.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
 
@@ -165,7 +165,7 @@ class Emitter:
                 what :func:`~musclewalk.model.build.joints.fold_rotations` and
                 :func:`~musclewalk.model.build.joints.plan_translations` refuse.
         """
-        b = self.m.body(joint.child_body)
+        b = self.model.body(joint.child_body)
         if any(joint.location) or any(joint.orientation):
             raise BuildError(f"joint {joint.name!r}: a joint frame offset in the child body is not supported")
         parent = self.bodies.get(joint.parent_body)
@@ -177,14 +177,14 @@ class Emitter:
         moves = bool(rot.hinges) or any(not a.is_rotation for a in joint.spatial_transform)
         body = self._rigid_body(parent, b, sigv(quat_mul(q_f, rot.fold)), moves)
 
-        tr = plan_translations(joint, rot.hinges, self.coords, self.o)
+        tr = plan_translations(joint, rot.hinges, self.coords, self.options)
         self.locked.update(tr.locked)
         self.couplings.extend(tr.couplings)
         body.pos = sigv(np.asarray(joint.location_in_parent, dtype=float) + quat_rotate(q_f, tr.offset))
         self._slides(body, tr.slides, rot.fold)
         pivot = None
         if tr.pivoted:
-            pivot = fit_hinge_pivot(rot.hinges[0], tr.pivoted, rot.fold, self.o)
+            pivot = fit_hinge_pivot(rot.hinges[0], tr.pivoted, rot.fold, self.options)
             self.pivot_errors[rot.hinges[0].name] = pivot.error
             self.pivot_residuals[b.name] = (rot.hinges[0].name, pivot.residual)
         self._hinges(body, rot.hinges, pivot)
@@ -221,7 +221,7 @@ class Emitter:
         coordinate's range (rad) as limits."""
         for name, axis, coord in hinges:
             j = body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_HINGE, axis=sigv(axis))
-            armature = coordinate_armature(name, self.o)
+            armature = coordinate_armature(name, self.options)
             if armature is not None:
                 j.armature = armature
             if pivot is not None:
@@ -235,9 +235,9 @@ class Emitter:
         """Bone geoms (group 1, no contact, massless): a capsule from each body to each child further than
         2 cm, a box for each foot segment, a sphere for the head."""
         children: dict[str, list[FloatArray]] = {}
-        for j in self.m.joints:  # the built child position includes constant and coupled offsets
+        for j in self.model.joints:  # the built child position includes constant and coupled offsets
             children.setdefault(j.parent_body, []).append(np.asarray(self.bodies[j.child_body].pos, dtype=float))
-        for b in self.m.bodies:
+        for b in self.model.bodies:
             body = self.bodies[b.name]
             ends = [] if b.name.startswith("calcn") else children.get(b.name, [])
             if not ends:
@@ -271,8 +271,8 @@ class Emitter:
         Raises:
             BuildError: a half-space on a body other than ground.
         """
-        friction = {g: f for f in self.m.contact_forces for g in f.geometry}
-        for g in self.m.contact_geometry:
+        friction = {g: f for f in self.model.contact_forces for g in f.geometry}
+        for g in self.model.contact_geometry:
             hc = friction.get(g.name)
             mu = hc.dynamic_friction if hc is not None else 0.8
             if isinstance(g, ContactHalfSpace):
@@ -283,33 +283,33 @@ class Emitter:
                 self.spec.worldbody.add_geom(
                     name=g.name, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1], pos=list(g.location),
                     quat=sigv(quat_z_to(normal)), material="grid", contype=0, conaffinity=1, condim=3,
-                    friction=[mu, 0.005, 0.0001], solref=list(self.o.contact_solref),
-                    solimp=list(self.o.contact_solimp))
+                    friction=[mu, 0.005, 0.0001], solref=list(self.options.contact_solref),
+                    solimp=list(self.options.contact_solimp))
             elif isinstance(g, ContactSphere):
                 self.bodies[g.body].add_geom(
                     name=g.name, type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[g.radius, 0, 0], pos=list(g.location),
                     material="contact", contype=1, conaffinity=0, condim=3, friction=[mu, 0.005, 0.0001],
-                    solref=list(self.o.contact_solref), solimp=list(self.o.contact_solimp), mass=0)
+                    solref=list(self.options.contact_solref), solimp=list(self.options.contact_solimp), mass=0)
 
     # -- muscles ------------------------------------------------------------------------------------------
     def _mode(self, p: ConditionalPathPoint) -> str:
         """How to represent ``p``: "retract", "always" or "never"
         (:func:`~musclewalk.model.build.conditional.representation`)."""
-        return representation(p, self.o.conditional_points, self.decisions, self.coords)
+        return representation(p, self.options.conditional_points, self.decisions, self.coords)
 
     def _massless_body(self, parent: str, name: str, pos: list[float]) -> mujoco.MjsBody:
         """A (nearly) massless child body that carries a moving site; registered under ``name``."""
         body = self.bodies[parent].add_body(name=name, pos=pos)
         self.bodies[name] = body
-        body.mass = self.o.mover_mass
+        body.mass = self.options.mover_mass
         body.ipos = [0.0, 0.0, 0.0]  # the XML writer drops an inertial whose pos was never set
-        body.inertia = [self.o.mover_mass * 1e-4] * 3
+        body.inertia = [self.options.mover_mass * 1e-4] * 3
         body.explicitinertial = True
         return body
 
     def _mover(self, p: MovingPathPoint) -> MoverPlan:
         """Emit the body and joints of a moving point (:func:`~musclewalk.model.build.points.plan_mover`)."""
-        plan = plan_mover(p, self.coords, self.o, self.pivot_residuals.get(p.body))
+        plan = plan_mover(p, self.coords, self.options, self.pivot_residuals.get(p.body))
         body = self._massless_body(plan.parent, plan.name, plan.body_pos)
         for name, type_, axis, armature in plan.joints:
             body.add_joint(name=name, type=type_, axis=axis, armature=armature)
@@ -324,7 +324,7 @@ class Emitter:
         body.add_site(name=p.name, size=SITE_SIZE, group=3)
         name = f"{p.name}_retract"
         body.add_joint(name=name, type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1.0, 0.0, 0.0],
-                       armature=self.o.mover_armature)
+                       armature=self.options.mover_armature)
         self.couplings.append(Coupling(name, p.coordinate, np.zeros(5)))
         self.retractors.append(Retractor(p, prev, nxt))
 
@@ -371,7 +371,7 @@ class Emitter:
         Raises:
             BuildError: an unsupported muscle type, or what :meth:`_path_site` refuses.
         """
-        for mus in self.m.muscles:
+        for mus in self.model.muscles:
             if mus.type not in MUSCLE_TYPES:
                 raise BuildError(f"muscle {mus.name!r}: unsupported type {mus.type}")
             t = self.spec.add_tendon(name=mus.name, width=TENDON_WIDTH, rgba=TENDON_RGBA)
@@ -387,14 +387,14 @@ class Emitter:
             data = np.zeros(mujoco.mjNEQDATA)
             data[:5] = c.polycoef
             self.spec.add_equality(name=f"{c.slide}_coupling", type=mujoco.mjtEq.mjEQ_JOINT, name1=c.slide,
-                                   name2=c.coordinate, data=sigv(data), solref=list(self.o.coupling_solref),
-                                   solimp=list(self.o.coupling_solimp))
+                                   name2=c.coordinate, data=sigv(data), solref=list(self.options.coupling_solref),
+                                   solimp=list(self.options.coupling_solimp))
 
     def limit_forces(self) -> None:
         """Each CoordinateLimitForce of a free coordinate as a fixed tendon with a dead-band spring (N m/rad
         outside [lower, upper] rad); two tendons ``<name>_lower`` / ``<name>_upper`` where the stiffnesses
         differ."""
-        for clf in self.m.coordinate_limit_forces:
+        for clf in self.model.coordinate_limit_forces:
             if clf.coordinate in self.locked:
                 continue
             pairs = ([(clf.name, clf.upper_stiffness, clf.lower_limit, clf.upper_limit)]
@@ -409,13 +409,13 @@ class Emitter:
         """Texts (source file, musclewalk version, OpenSim coordinate names) and numerics (locked coordinate
         values; per muscle :data:`MUSCLE_PARAMETERS` and :data:`THELEN_PARAMETERS`)."""
         s = self.spec
-        s.add_text(name="musclewalk_source", data=self.m.source)
+        s.add_text(name="musclewalk_source", data=self.model.source)
         s.add_text(name="musclewalk_version", data=__version__)
-        coords = ",".join(c.name for c in self.m.coordinates)
+        coords = ",".join(c.name for c in self.model.coordinates)
         s.add_text(name="opensim_coordinates", data=coords)
         for name, val in self.locked.items():
             s.add_numeric(name=f"locked_{name}", data=[val], size=1)
-        for mus in self.m.muscles:
+        for mus in self.model.muscles:
             s.add_numeric(name=f"{MUSCLE_PARAMETERS_PREFIX}{mus.name}", size=len(MUSCLE_PARAMETERS),
                           data=sigv([getattr(mus, f) for f in MUSCLE_PARAMETERS]))
             s.add_numeric(name=f"{THELEN_PARAMETERS_PREFIX}{mus.name}", size=len(THELEN_PARAMETERS),

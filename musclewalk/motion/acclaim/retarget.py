@@ -54,7 +54,7 @@ __all__ = ["CMU_BONES", "HIP_TO_PELVIS_ORIGIN", "BoneMap", "retarget_gait14dof22
 HIP_TO_PELVIS_ORIGIN: tuple[float, float, float] = (0.0707, 0.0661, 0.0)
 """Pelvis origin relative to the hip-centre midpoint in the pelvis frame (m), from gait14dof22musc."""
 
-_A = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+_VICON_TO_OPENSIM = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 """VICON/CMU world axes (x left, y up, z forward) -> OpenSim axes (X forward, Y up, Z right)."""
 
 _PRODUCER = "musclewalk.motion.asf_amc"
@@ -143,10 +143,10 @@ def _world_rotation(kin: Kinematics, pelvis: str, walk_direction: ArrayLike | No
             forward = kin.rotation[:, kin.index(pelvis)] @ np.array([0.0, 0.0, 1.0])
             d = forward.mean(axis=0)
             d[1] = 0.0
-    d_os = _A @ d
+    d_os = _VICON_TO_OPENSIM @ d
     if math.hypot(d_os[0], d_os[2]) == 0:
         raise ValueError("walk_direction has no horizontal component")
-    return _heading_rotation(d_os) @ _A
+    return _heading_rotation(d_os) @ _VICON_TO_OPENSIM
 
 
 def _ankle_angle(
@@ -157,7 +157,7 @@ def _ankle_angle(
     jf = kin.index(foot_bone)
     vec = (W @ (kin.end[:, jf] - kin.start[:, jf]).T).T
     jt = rest.index(tibia_bone)
-    rest_tibia = (rest.local_frame[:, jt] @ _A.T)
+    rest_tibia = (rest.local_frame[:, jt] @ _VICON_TO_OPENSIM.T)
     rest_vec = rest.end[:, jf] - rest.start[:, jf]
     neutral = _sagittal_pitch(rest_tibia, rest_vec)[0]
     return np.unwrap(_sagittal_pitch(tibia, vec) - neutral)
@@ -181,7 +181,7 @@ def _coordinates(
     def seg(bone: str, use_local: bool) -> FloatArray:
         j = kin.index(bone)
         r = kin.local_frame[:, j] if use_local else kin.rotation[:, j]
-        return W @ r @ _A.T
+        return W @ r @ _VICON_TO_OPENSIM.T
 
     pelvis = seg(bones.pelvis, use_local=False)
     femur = {"r": seg(bones.femur_r, True), "l": seg(bones.femur_l, True)}
