@@ -81,11 +81,18 @@ def _cmd_motion_info(a: argparse.Namespace) -> int:
 def _cmd_motion_convert(a: argparse.Namespace) -> int:
     if a.file.lower().endswith((".mot", ".sto")):  # another OpenSim model's motion
         from musclewalk.motion.convert import convert_opensim, read_mapping
-        from musclewalk.motion.mot import read_mot, write_mot
+        from musclewalk.motion.mot import MotionFileError, check_angle_units, read_mot, write_mot
 
         knee = {"auto": None, "yes": True, "no": False}[a.knee_flexion_positive]
-        t = convert_opensim(read_mot(a.file), mapping=read_mapping(a.from_), knee_flexion_positive=knee,
-                            belt_speed=a.belt_speed, fill_missing=a.fill_missing)
+        source, mapping = read_mot(a.file), read_mapping(a.from_)
+        check_angle_units(source, a.file)  # degrees flagged as radians would be converted to nonsense
+        try:
+            t = convert_opensim(source, mapping=mapping, knee_flexion_positive=knee, belt_speed=a.belt_speed,
+                                fill_missing=a.fill_missing)
+        except MotionFileError:
+            raise
+        except (KeyError, ValueError) as exc:  # they name the motion by its table name: name the file too
+            raise ValueError(f"{a.file}: {exc.args[0] if exc.args else exc}") from exc
         write_mot(a.out, t, precision=8)
         print(f"wrote {a.out} ({t.n_rows} rows, gait14dof22musc's {len(t.columns) - 1} coordinates, knee flexion "
               "negative, degrees)")

@@ -189,15 +189,64 @@ def reject_unknown_keys(raw: Mapping[str, Any], valid: Iterable[str], what: str,
         raise error(f"{prefix}unknown {what} field(s) {unknown}; valid: {sorted(names)}{hint}")
 
 
+def _type_mismatch(tp: Any, v: Any) -> str | None:
+    """What a value of annotation ``tp`` must be when ``v`` is not one (``"an integer"``), else None. Checked:
+    bool, int, float (an int is one), str, ``X | None``, ``tuple[X, ...]`` (a list or tuple) and dict / Mapping
+    (string keys); any other annotation passes."""
+    import numbers
+
+    tp, optional = _unwrap_optional(tp)
+    if v is None:
+        return None if optional else _type_mismatch(tp, _NOT_A_VALUE)
+    origin = typing.get_origin(tp)
+    if tp is bool:
+        return None if isinstance(v, bool) else "true or false"
+    if tp is int:
+        return "an integer" if isinstance(v, bool) or not isinstance(v, numbers.Integral) else None
+    if tp is float:
+        return "a number" if isinstance(v, bool) or not isinstance(v, numbers.Real) else None
+    if tp is str:
+        return None if isinstance(v, str) else "a string"
+    if origin is tuple:
+        args = typing.get_args(tp)
+        if not isinstance(v, (list, tuple)):
+            return "a list"
+        if len(args) == 2 and args[1] is Ellipsis:
+            bad = next((_type_mismatch(args[0], x) for x in v if _type_mismatch(args[0], x)), None)
+            return None if bad is None else f"a list of which every entry is {bad}"
+        return None
+    if tp in (dict, Mapping) or origin in (dict, Mapping):
+        if not isinstance(v, Mapping) or not all(isinstance(k, str) for k in v):
+            return "a JSON object"
+    return None
+
+
+#: A value no annotation accepts (what :func:`_type_mismatch` describes a type with).
+_NOT_A_VALUE = object()
+
+
+def check_field_types(cls: type, values: Mapping[str, Any]) -> None:
+    """Raise ``TypeError("NAME must be ..., got VALUE")`` for the first of ``values`` (init fields of dataclass
+    ``cls``, as JSON gives them) whose value does not have the field's annotated type (:func:`_type_mismatch`):
+    a string where a number belongs, ``"no"`` for a boolean."""
+    hints = typing.get_type_hints(cls)
+    for k, v in values.items():
+        if k in hints:
+            want = _type_mismatch(hints[k], v)
+            if want is not None:
+                raise TypeError(f"{k} must be {want}, got {v!r}")
+
+
 def dataclass_from_dict(cls: type[T], raw: Mapping[str, Any], source: str | None = None, *,
                         error: type[Exception] = ValueError, hint: str = "") -> T:
     """``cls(**raw)`` for the dataclass ``cls``, from a JSON object or keyword arguments.
 
     A key that is not an init field of ``cls`` is ``error`` (ValueError; TypeError where the dict is keyword
     arguments) naming ``source``, the unknown keys and the valid fields (:func:`reject_unknown_keys`). A list given
-    for a tuple field (``tuple[...]``, optional or not) becomes a tuple: JSON has no tuples. With a ``source``, a
-    TypeError or ValueError raised by ``cls`` itself (its ``__post_init__`` checks) becomes a ValueError naming
-    it; without, it passes through unchanged.
+    for a tuple field (``tuple[...]``, optional or not) becomes a tuple: JSON has no tuples. With a ``source`` (a
+    file), every value is first checked against its field's annotated type (:func:`check_field_types`), and that
+    TypeError, or a TypeError or ValueError raised by ``cls`` itself (its ``__post_init__`` checks), becomes a
+    ValueError naming it; without, they pass through unchanged.
     """
     names = [f.name for f in dataclasses.fields(cls) if f.init]  # type: ignore[arg-type]
     reject_unknown_keys(raw, names, cls.__name__, source, error=error, hint=hint)
@@ -207,6 +256,7 @@ def dataclass_from_dict(cls: type[T], raw: Mapping[str, Any], source: str | None
     if source is None:
         return cls(**values)
     try:
+        check_field_types(cls, values)
         return cls(**values)
     except TypeError as exc:  # a value of the wrong type, met by a check in __post_init__
         raise ValueError(f"{source}: a field has a value of the wrong type for {cls.__name__}: {exc}") from exc

@@ -549,6 +549,42 @@ def _thaw(blob: bytes) -> RunState:
     return st
 
 
+_STATE_EXPECTED = "a pickled RunState (CMA-ES object, numpy RNG state, best so far, log) as control optimize writes it"
+
+
+def read_state(path: Path, cfg: OptimizeConfig) -> RunState:
+    """``RUN/state.pkl`` of a run of ``cfg``, checked, then thawed as :func:`_thaw` does: a truncated or foreign
+    pickle, another object, or a CMA-ES state of another size than ``cfg``'s controller is a ValueError naming
+    the file and the field."""
+    try:
+        st = pickle.loads(path.read_bytes())
+    except Exception as exc:  # an unpickler meeting a damaged file raises almost anything
+        raise ValueError(f"{path}: not a readable CMA-ES state (expected {_STATE_EXPECTED}): "
+                         f"{type(exc).__name__}: {exc}") from exc
+    if not isinstance(st, RunState):
+        raise ValueError(f"{path}: holds a {type(st).__name__}, expected {_STATE_EXPECTED}")
+    n = len(P.names(cfg.dimension))
+    if not (callable(getattr(st.es, "ask", None)) and callable(getattr(st.es, "tell", None))
+            and getattr(st.es, "N", None) == n):
+        raise ValueError(f"{path}: field 'es' is not a CMA-ES state of the {n} parameters of a {cfg.dimension}-D "
+                         f"controller (got {type(st.es).__name__} of {getattr(st.es, 'N', '?')})")
+    for name in ("generation", "episodes"):
+        v = getattr(st, name)
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise ValueError(f"{path}: field {name!r} is {v!r}, expected an integer >= 0")
+    if st.best_x is not None and (len(st.best_x) != n or not np.all(np.isfinite(np.asarray(st.best_x, float)))):
+        raise ValueError(f"{path}: field 'best_x' holds {len(st.best_x)} values, expected {n} finite multipliers "
+                         f"of a {cfg.dimension}-D controller")
+    if not isinstance(st.log, list) or not isinstance(st.best_results, list):
+        raise ValueError(f"{path}: fields 'log' and 'best_results' must be lists")
+    try:  # as _thaw does
+        st.es.opts["randn"] = np.random.randn
+        np.random.set_state(st.rng_state)
+    except (TypeError, ValueError, KeyError, AttributeError) as exc:
+        raise ValueError(f"{path}: field 'rng_state' is not a numpy RNG state: {exc}") from exc
+    return st
+
+
 def _check_resume(cfg: OptimizeConfig, run_dir: Path) -> None:
     saved = read_json_object(run_dir / CONFIG_FILE)
     now = cfg.to_dict()
@@ -622,7 +658,7 @@ def optimize(cfg: OptimizeConfig, run_dir: str | os.PathLike[str], *, command: s
     state_path = run / STATE_FILE
     if state_path.is_file():
         _check_resume(cfg, run)
-        st = _thaw(state_path.read_bytes())
+        st = read_state(state_path, cfg)
     else:
         if (run / CONFIG_FILE).exists():
             _check_resume(cfg, run)

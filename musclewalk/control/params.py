@@ -232,8 +232,13 @@ class ReflexParams:
         speed = raw.get("target_speed")
         if speed is not None and (isinstance(speed, bool) or not isinstance(speed, (int, float))):
             raise ValueError(f"{source}: field 'target_speed' must be a number or null, got {speed!r}")
-        return cls(int(dim), np.array(values), str(raw.get("env_id", default_env_id(int(dim)))), dict(env_kwargs),
-                   None if speed is None else float(speed), dict(raw.get("provenance") or {}))
+        provenance = raw.get("provenance") or {}
+        if not isinstance(provenance, Mapping):
+            raise ValueError(f"{source}: field 'provenance' must be an object or null, got {provenance!r}")
+        env_id = raw.get("env_id", default_env_id(int(dim)))
+        check_env(env_id, dict(env_kwargs), int(dim), source)
+        return cls(int(dim), np.array(values), env_id, dict(env_kwargs), None if speed is None else float(speed),
+                   dict(provenance))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> ReflexParams:
@@ -246,6 +251,20 @@ class ReflexParams:
     def nominal(cls, dimension: int, **kw: Any) -> ReflexParams:
         kw.setdefault("env_id", default_env_id(dimension))
         return cls(dimension, nominal(dimension), **kw)
+
+
+def check_env(env_id: Any, env_kwargs: dict[str, Any], dimension: int, source: str) -> None:
+    """Raise a ValueError naming ``source`` and the field unless ``env_id`` is a registered env whose model has the
+    controller's ``dimension`` (a ``Walk2D`` env for 2-D parameters, ``Walk3D`` for 3-D) and ``env_kwargs`` its
+    valid keyword arguments (:func:`musclewalk.envs.make.check_env_kwargs`)."""
+    from musclewalk.envs.make import check_env_kwargs
+
+    check_env_kwargs(env_id, env_kwargs, source)
+    planar = "Walk2D" in env_id
+    if planar != (dimension == 2) and ("Walk2D" in env_id or "Walk3D" in env_id):
+        raise ValueError(f"{source}: field 'env_id' is {env_id!r}, a {2 if planar else 3}-D env, but field "
+                         f"'dimension' is {dimension} (extend 2-D parameters to 3-D with "
+                         "musclewalk.control.params.extend, or name the env of their dimension)")
 
 
 def default_env_id(dimension: int) -> str:

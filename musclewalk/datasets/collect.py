@@ -88,6 +88,9 @@ class CollectConfig:
         if not (self.policy in ("random", "reference") or self.policy.startswith(("sb3:", "reflex:"))):
             raise ValueError(f"policy must be 'random', 'reference', 'sb3:RUN_DIR' or 'reflex:PARAMS.json', "
                              f"got {self.policy!r}")
+        if not 0.0 <= self.random_low <= self.random_high <= 1.0:
+            raise ValueError(f"random_low and random_high must satisfy 0 <= random_low <= random_high <= 1, got "
+                             f"random_low={self.random_low!r}, random_high={self.random_high!r}")
 
     def data_dict(self) -> dict[str, Any]:
         """The fields that determine the data (what a resume must agree on)."""
@@ -408,7 +411,11 @@ def load_dataset(directory: str | os.PathLike[str], *, allow_incomplete: bool = 
         layout = ObservationLayout.from_list(meta["layout"])
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"{mpath}: field 'layout' is not a valid observation layout: {exc}") from exc
-    size = int(meta.get("observation", {}).get("size", layout.size))
+    observation = meta.get("observation", {})
+    size = observation.get("size", layout.size) if isinstance(observation, dict) else None
+    if isinstance(size, bool) or not isinstance(size, int):
+        raise ValueError(f"{mpath}: field 'observation.size' is {size!r}, expected the integer size of an "
+                         "observation (field 'observation' an object)")
     if size != layout.size:
         raise ValueError(f"{mpath}: field 'observation.size' is {size} but field 'layout' covers {layout.size} dims")
     obs, ep, st = [], [], []

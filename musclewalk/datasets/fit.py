@@ -15,7 +15,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from musclewalk.configs import read_json_object, reject_unknown_keys
+from musclewalk.configs import check_field_types, read_json_object, reject_unknown_keys
 from musclewalk.datasets.collect import Dataset, load_dataset
 from musclewalk.datasets.preprocess import PreprocessConfig, Preprocessed, preprocess
 
@@ -43,6 +43,7 @@ def read_fit_config(path: str | os.PathLike[str], kind: str) -> tuple[dict[str, 
     enc, pre = {k: v for k, v in raw.items() if k in enc_names}, {k: v for k, v in raw.items() if k in pre_names}
     for cls, values in ((encoder_class(kind).config_class, enc), (PreprocessConfig, pre)):
         try:
+            check_field_types(cls, values)
             cls(**values)
         except TypeError as exc:  # e.g. a string where a number belongs, met by a range check
             raise ValueError(f"{p}: a field has a value of the wrong type for {cls.__name__}: {exc}") from exc

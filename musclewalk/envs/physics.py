@@ -68,7 +68,9 @@ def instrument(spec: mujoco.MjSpec, bodies: tuple[str, ...] = BODIES) -> mujoco.
     body's frame origin, ``subtreelinvel`` of the pelvis (the whole-body centre-of-mass velocity), and per foot a
     ``contact`` sensor between the calcn subtree (calcn + toes) and the ground plane reporting the net force,
     its torque and the force-weighted contact centroid (global frame; the force is the one on the ground)."""
-    ground = next(g.name for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE)
+    ground = next((g.name for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE), None)
+    if ground is None:
+        raise ValueError("the model has no ground plane (a geom of type plane) for the feet to stand on")
     for side in ("r", "l"):
         s = spec.add_sensor(name=f"musclewalk_grf_{side}", type=mujoco.mjtSensor.mjSENS_CONTACT,
                             objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=f"calcn_{side}",

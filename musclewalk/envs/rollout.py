@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import io
 import os
+import zipfile
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -129,18 +131,27 @@ class Rollout:
 
     @classmethod
     def load_npz(cls, path: str | os.PathLike[str]) -> Rollout:
-        with np.load(path, allow_pickle=False) as z:
-            d = {k: z[k] for k in z.files}
-        names = lambda k: tuple(str(x) for x in d[k])  # noqa: E731
-        flags = d["flags"]
-        return cls(
-            time=d["time"], phase=d["phase"], coordinate_names=names("coordinate_names"),
-            free_coordinates=names("free_coordinates"), tracked_coordinates=names("tracked_coordinates"),
-            coordinates=d["coordinates"], reference=d["reference"], muscles=names("muscles"),
-            activation=d["activation"], fiber_force=d["fiber_force"], grf_r=d["grf_r"], grf_l=d["grf_l"],
-            rewards={k.split("/", 1)[1]: v for k, v in d.items() if k.startswith("reward_term/")},
-            terminated=bool(flags[0]), truncated=bool(flags[1]), sim_unstable=bool(flags[2]),
-            cycle_duration=float(d["cycle_duration"]), seed=int(d["seed"]))
+        """Read a :meth:`save_npz` file; a missing one is a FileNotFoundError, a truncated or foreign one (an
+        array missing or malformed) a ValueError naming it (:func:`musclewalk.configs.read_npz_arrays`)."""
+        from musclewalk.configs import read_npz_arrays
+
+        expected = "a rollout .npz as act evaluate writes it (Rollout.save_npz)"
+        d = read_npz_arrays(path, _ROLLOUT_ARRAYS, expected)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                rewards = {k.split("/", 1)[1]: np.asarray(z[k]) for k in z.files if k.startswith("reward_term/")}
+            names = lambda k: tuple(str(x) for x in d[k])  # noqa: E731
+            flags = d["flags"]
+            return cls(
+                time=d["time"], phase=d["phase"], coordinate_names=names("coordinate_names"),
+                free_coordinates=names("free_coordinates"), tracked_coordinates=names("tracked_coordinates"),
+                coordinates=d["coordinates"], reference=d["reference"], muscles=names("muscles"),
+                activation=d["activation"], fiber_force=d["fiber_force"], grf_r=d["grf_r"], grf_l=d["grf_l"],
+                rewards=rewards, terminated=bool(flags[0]), truncated=bool(flags[1]), sim_unstable=bool(flags[2]),
+                cycle_duration=float(d["cycle_duration"]), seed=int(d["seed"]))
+        except (OSError, ValueError, TypeError, IndexError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise ValueError(f"{path}: not a valid rollout file (expected {expected}): {type(exc).__name__}: "
+                             f"{exc}") from exc
 
     def write_mot(self, path: str | os.PathLike[str], name: str = "rollout") -> Path:
         """Write the coordinates as an OpenSim ``.mot`` in degrees (``inDegrees=yes``), atomically."""
@@ -149,6 +160,11 @@ class Rollout:
         write_mot(path, table_from_rollout(self.time, self.coordinate_names, self.coordinates, name=name))
         return Path(path)
 
+
+#: The arrays of a rollout .npz (besides its ``reward_term/<name>`` ones).
+_ROLLOUT_ARRAYS = ("time", "phase", "coordinate_names", "free_coordinates", "tracked_coordinates", "coordinates",
+                   "reference", "muscles", "activation", "fiber_force", "grf_r", "grf_l", "flags", "cycle_duration",
+                   "seed")
 
 Policy = Callable[[np.ndarray], np.ndarray]
 

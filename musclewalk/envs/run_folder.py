@@ -52,7 +52,7 @@ import numpy as np
 
 from musclewalk.configs import read_json_object
 from musclewalk.envs.layout import LayoutMismatchError
-from musclewalk.envs.make import make_env
+from musclewalk.envs.make import check_env_kwargs, make_env
 
 CONFIG_FILE = "config.json"
 VERSIONS_FILE = "versions.json"
@@ -172,6 +172,7 @@ def read_run_config(run_dir: str | os.PathLike[str]) -> RunConfig:
     reward = _field(record, path, "reward", lambda v: isinstance(v, str) and bool(v), "a reward name")
     source = _field(record, path, "encoder", lambda v: v is None or (isinstance(v, str) and bool(v)),
                     "null or the path of the encoder artifact the run's copy was made from")
+    check_env_kwargs(env_id, env_kwargs, str(path))  # the env the policy acts in can be built from them
     return RunConfig(run, env_id, dict(env_kwargs), transform, limit, obs, reward, run_encoder(run, source), record)
 
 
@@ -268,7 +269,7 @@ def check_model_file(path: str | os.PathLike[str]) -> int:
     """
     p = Path(path)
     if not p.is_file():
-        raise FileNotFoundError(f"model file {p} does not exist")
+        raise FileNotFoundError(f"model file {p} {'is a folder' if p.is_dir() else 'does not exist'}")
     try:
         with zipfile.ZipFile(p) as z:
             names = set(z.namelist())
@@ -317,9 +318,12 @@ def read_vecnormalize(path: str | os.PathLike[str]) -> Any:
     shape = getattr(getattr(vn, "observation_space", None), "shape", None)
     for name in ("mean", "var"):
         a = getattr(rms, name, None)
-        if isinstance(a, np.ndarray) and (not np.isfinite(a).all() or (shape is not None and a.shape != shape)):
-            raise ValueError(f"{p}: observation statistics 'obs_rms.{name}' have shape {a.shape} (expected "
-                             f"{shape}) or non-finite values")
+        if isinstance(a, np.ndarray) and shape is not None and a.shape != shape:
+            raise ValueError(f"{p}: observation statistics 'obs_rms.{name}' have shape {a.shape}, expected {shape} "
+                             "(the shape of its observation space)")
+        if isinstance(a, np.ndarray) and not np.isfinite(a).all():
+            raise ValueError(f"{p}: observation statistics 'obs_rms.{name}' hold {int((~np.isfinite(a)).sum())} "
+                             "non-finite values (expected finite running statistics)")
     return vn
 
 
@@ -372,8 +376,17 @@ class LoadedRun:
 
     def make_env(self, **kw: Any) -> gym.Env:
         """The run's environment (:func:`musclewalk.envs.make.make_env` of its config; ``kw`` e.g.
-        ``max_episode_steps``, ``render_mode``)."""
-        return make_env(self.env_id, self.env_kwargs, action_transform=self.action_transform, **kw)
+        ``max_episode_steps``, ``render_mode``). An env whose observation or action shape is not the policy's
+        (config.json edited since training) is a ValueError naming the model file and the config."""
+        env = make_env(self.env_id, self.env_kwargs, action_transform=self.action_transform, **kw)
+        for what, ours, theirs in (("observations", self.model.observation_space, env.observation_space),
+                                   ("actions", self.model.action_space, env.action_space)):
+            if getattr(ours, "shape", None) != getattr(theirs, "shape", None):
+                env.close()
+                raise ValueError(f"{self.model_path}: the policy saved there takes {what} of shape "
+                                 f"{getattr(ours, 'shape', None)}, the env of {self.config.path} "
+                                 f"({self.env_id}, its env_kwargs) has {getattr(theirs, 'shape', None)}")
+        return env
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Observations as the policy saw them in training (VecNormalize statistics, not updated)."""
@@ -409,6 +422,10 @@ def load_run(run_dir: str | os.PathLike[str], checkpoint: str | os.PathLike[str]
         raise FileNotFoundError(f"{vpath} is missing: {config.path} says the policy was trained on "
                                 f"VecNormalize-normalised observations (obs_normalization 'vecnormalize'), and "
                                 f"{path.name} cannot be run without the statistics saved with it")
+    saved_encoder = _saved_encoder_dir(path)
+    if config.encoder is None and saved_encoder is not None:
+        raise ValueError(f"{path}: the policy saved there reads a frozen encoder ({saved_encoder}), but "
+                         f"{config.path} names none (field 'encoder' is null): a model file of another run?")
     model = _load_model(path, config.encoder)
     vn = None
     if not config.uses_vecnormalize:
@@ -425,6 +442,14 @@ def load_run(run_dir: str | os.PathLike[str], checkpoint: str | os.PathLike[str]
         vn.training = False
         vn.norm_reward = False
     return LoadedRun(run, model, config, vn, path)
+
+
+def _saved_encoder_dir(path: Path) -> str | None:
+    """The frozen encoder folder named by the policy kwargs saved in model file ``path`` (checked by
+    :func:`check_model_file`; nothing is unpickled), None for a policy on raw observations."""
+    stored = _read_model_data(path).get("policy_kwargs")
+    fx = stored.get("features_extractor_kwargs") if isinstance(stored, dict) else None
+    return str(fx["encoder_dir"]) if isinstance(fx, dict) and "encoder_dir" in fx else None
 
 
 def _encoder_policy_kwargs(path: Path, encoder: RunEncoder) -> dict[str, Any]:

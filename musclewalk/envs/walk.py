@@ -23,7 +23,7 @@ from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import ObservationLayout, with_phase
 from musclewalk.envs.physics import WalkPhysics, instrument
 from musclewalk.envs.rewards import goal_reward, imitation_reward, tracking_errors
-from musclewalk.model.assets import resolve_model
+from musclewalk.model.assets import MODELS, load_spec, resolve_model
 from musclewalk.motion.reference import ReferenceMotion, load_default, load_treadmill
 
 if TYPE_CHECKING:
@@ -36,14 +36,30 @@ _REFERENCE_CHUNK = 128
 
 
 def load_reference(name: str) -> ReferenceMotion:
-    """``'overground'``, ``'treadmill'`` or a path to a ``.mot`` in gait14dof22musc coordinates."""
+    """``'overground'``, ``'treadmill'`` or a path to a ``.mot`` in gait14dof22musc coordinates (its 17, no other
+    column: ``musclewalk motion convert`` writes one); a file without them, or without a gait cycle, is an error
+    naming it."""
     if name == "overground":
         return load_default()
     if name == "treadmill":
         return load_treadmill()
     if not Path(name).is_file():
         raise FileNotFoundError(f"reference {name!r} is neither 'overground', 'treadmill' nor a .mot file")
-    return ReferenceMotion.from_mot(name)
+    from musclewalk.motion.data import GAIT14DOF22MUSC_COORDINATES as COORDS
+    from musclewalk.motion.mot import MotionFileError, read_mot
+
+    try:
+        table = read_mot(name, known_columns=COORDS, required_columns=COORDS)
+    except MotionFileError as exc:
+        if exc.reason not in ("unknown column", "required column is missing"):
+            raise
+        raise MotionFileError(exc.path, exc.line, exc.column, f"{exc.reason}: a reference holds the "
+                              f"{len(COORDS)} coordinates of gait14dof22musc ({', '.join(COORDS)}); convert "
+                              "another model's motion with `musclewalk motion convert`") from None
+    try:
+        return ReferenceMotion.from_table(table)
+    except (KeyError, ValueError) as exc:  # no gait cycle in it, ...: they name the table, name the file
+        raise ValueError(f"reference {name}: {exc.args[0] if exc.args else exc}") from exc
 
 
 #: How far (rad) a reference's rotational coordinate may leave the model's OpenSim range before it is refused:
@@ -74,7 +90,6 @@ def check_reference_ranges(reference: ReferenceMotion, ranges: Mapping[str, tupl
 def opensim_ranges(model: str) -> Mapping[str, tuple[float, float]]:
     """Rotational coordinate ranges (rad) of a packaged model's ``.osim`` (empty for an MJCF path); read once per
     process, since every env of a vectorised run asks for the same model's."""
-    from musclewalk.model.assets import MODELS
     from musclewalk.model.osim import read_osim
 
     if model not in MODELS:
@@ -85,7 +100,7 @@ def opensim_ranges(model: str) -> Mapping[str, tuple[float, float]]:
 
 def wearer_spec(cfg: WalkConfig) -> mujoco.MjSpec:
     """The model of ``cfg`` as an editable spec, with its impairment and its device's cuffs applied."""
-    spec = mujoco.MjSpec.from_file(str(resolve_model(cfg.model)))
+    spec = load_spec(cfg.model)
     if cfg.impairment is not None:
         from musclewalk.model.impairments import apply_impairment, load_impairment
 
@@ -229,8 +244,14 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-        model = instrument(wearer_spec(cfg)).compile()
-        self.physics = WalkPhysics(model, physics=cfg.physics)
+        try:
+            model = instrument(wearer_spec(cfg)).compile()
+            self.physics = WalkPhysics(model, physics=cfg.physics)
+        except (KeyError, ValueError, IndexError, StopIteration) as exc:
+            if cfg.model in MODELS:
+                raise
+            raise ValueError(f"model {cfg.model}: not a gait14dof22musc model musclewalk can walk (build one with "
+                             f"`musclewalk model build`): {type(exc).__name__}: {exc}") from exc
         ts = float(model.opt.timestep)
         n = round(cfg.control_dt / ts)
         if n < 1 or abs(n * ts - cfg.control_dt) > 1e-9:

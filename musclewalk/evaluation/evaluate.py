@@ -12,7 +12,6 @@ Metric definitions: :mod:`musclewalk.motion.gait_metrics`.
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
+from musclewalk.configs import read_json_object
 from musclewalk.envs.rollout import REWARD_TERMS, Rollout, make_run_env, record_episode
 from musclewalk.envs.run_folder import RunConfig, load_run, read_run_config
 from musclewalk.motion.gait_metrics import (
@@ -191,19 +191,48 @@ def portable_path(path: str | os.PathLike[str]) -> str:
 
 
 def load_evaluation(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """Read ``evaluation.json`` (a file or the folder holding it); ``"_dir"`` is added (the folder)."""
+    """Read ``evaluation.json`` (a file or the folder holding it); ``"_dir"`` is added (the folder). A file that
+    is not a JSON object, or lacks a field its readers rely on (:data:`_EVALUATION_FIELDS`, the episodes'
+    rollout files), is a ValueError naming it and the field."""
     p = Path(path)
     if p.is_dir():
         p = p / EVALUATION_FILE
     if not p.is_file():
         raise FileNotFoundError(f"no {EVALUATION_FILE} at {path}")
-    d = json.loads(p.read_text())
+    d = read_json_object(p, "evaluation file")
+    for key, kinds, expected in _EVALUATION_FIELDS:
+        if key not in d:
+            raise ValueError(f"{p}: field {key!r} is missing (expected {expected}, as act evaluate writes it)")
+        v = d[key]
+        if not isinstance(v, kinds) or isinstance(v, bool):
+            raise ValueError(f"{p}: field {key!r} is {_brief(v)}, expected {expected}")
+    for i, e in enumerate(d["episode_list"]):
+        npz = e.get("files", {}).get("npz") if isinstance(e, dict) and isinstance(e.get("files"), dict) else None
+        if not isinstance(npz, str):
+            raise ValueError(f"{p}: field 'episode_list[{i}]' has no 'files.npz' path of its rollout")
     d["_dir"] = str(p.parent)
     return d
 
 
+#: The fields of evaluation.json its readers rely on: (name, JSON types, what is expected).
+_EVALUATION_FIELDS: tuple[tuple[str, tuple[type, ...], str], ...] = (
+    ("episode_list", (list,), "a list of episodes"),
+    ("mean_episode_duration_s", (int, float, type(None)), "a number"),
+    ("mean_cumulative_reward", (int, float, type(None)), "a number"),
+    ("cumulative_rmse_deg", (int, float, type(None)), "a number"),
+    ("rmse_per_dof", (dict,), "an object"), ("rmse_units", (dict,), "an object"),
+    ("activation_sum", (dict,), "an object"), ("fiber_force_sum_N", (dict,), "an object"),
+)
+
+
+def _brief(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else f"a JSON {type(v).__name__}"
+
+
 def load_rollouts(evaluation: dict[str, Any]) -> list[Rollout]:
-    """The recorded rollouts of an evaluation from :func:`load_evaluation`."""
+    """The recorded rollouts of an evaluation from :func:`load_evaluation` (a missing or damaged one is an error
+    naming it)."""
     base = Path(evaluation["_dir"])
     return [Rollout.load_npz(base / e["files"]["npz"]) for e in evaluation["episode_list"]]
 

@@ -39,6 +39,27 @@ def resolve_model(name_or_path: str | Path = "gait14dof22musc") -> Path:
     return p if p.suffix == ".xml" else model_path(str(name_or_path))
 
 
+def _existing(path: Path) -> Path:
+    if not path.is_file():
+        raise FileNotFoundError(f"MJCF model {path} {'is a folder' if path.is_dir() else 'does not exist'}")
+    return path
+
+
 def load_model(name_or_path: str | Path = "gait14dof22musc") -> mujoco.MjModel:
-    """Load a committed model by name, or any MJCF file by path."""
-    return mujoco.MjModel.from_xml_path(str(resolve_model(name_or_path)))
+    """Load a committed model by name, or any MJCF file by path (a file MuJoCo cannot read or compile is a
+    ValueError naming it)."""
+    path = _existing(resolve_model(name_or_path))
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except ValueError as exc:
+        raise ValueError(f"{path}: not a loadable MJCF model: {exc}") from exc
+
+
+def load_spec(name_or_path: str | Path = "gait14dof22musc") -> mujoco.MjSpec:
+    """The editable spec of a committed model by name, or of any MJCF file by path (a file MuJoCo cannot parse is
+    a ValueError naming it)."""
+    path = _existing(resolve_model(name_or_path))
+    try:
+        return mujoco.MjSpec.from_file(str(path))
+    except ValueError as exc:
+        raise ValueError(f"{path}: not a readable MJCF model: {exc}") from exc

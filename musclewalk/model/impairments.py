@@ -29,7 +29,6 @@ A user's own profile is a JSON file (``impairment="path/to/profile.json"``) with
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import os
 from collections.abc import Mapping
@@ -39,7 +38,7 @@ from typing import Any
 
 import mujoco
 
-from musclewalk.configs import dataclass_from_dict, reject_unknown_keys
+from musclewalk.configs import dataclass_from_dict, read_json_object, reject_unknown_keys
 from musclewalk.model.build import (
     MUSCLE_PARAMETERS,
     MUSCLE_PARAMETERS_PREFIX,
@@ -92,8 +91,11 @@ class Impairment:
         strength = raw.get("strength", {})
         if not isinstance(strength, Mapping):
             raise ValueError(f"{source}: 'strength' must map muscle names to factors, got {strength!r}")
-        return dataclass_from_dict(cls, {**raw, "name": str(raw.get("name", Path(source).stem)),
-                                         "description": str(raw.get("description", "")),
+        for key in ("name", "description"):
+            if key in raw and not isinstance(raw[key], str):
+                raise ValueError(f"{source}: field {key!r} must be a string, got {raw[key]!r}")
+        return dataclass_from_dict(cls, {**raw, "name": raw.get("name", Path(source).stem),
+                                         "description": raw.get("description", ""),
                                          "strength": {str(k): v for k, v in strength.items()}}, source)
 
 
@@ -132,11 +134,7 @@ def load_impairment(name_or_path: str | os.PathLike[str]) -> Impairment:
     path = Path(key)
     if not path.is_file():
         raise ValueError(f"impairment {key!r} is neither a profile ({', '.join(IMPAIRMENTS)}) nor a JSON file")
-    try:
-        raw = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as e:
-        raise ValueError(f"impairment file {path}: not readable JSON ({e})") from None
-    return Impairment.from_dict(raw, str(path))
+    return Impairment.from_dict(read_json_object(path, "impairment profile"), str(path))
 
 
 def apply_impairment(spec: mujoco.MjSpec, impairment: Impairment) -> mujoco.MjSpec:

@@ -53,16 +53,19 @@ def describe_worn(model: str, device: str | None = None, impairment: str | None 
     """:func:`describe` of a model with an exoskeleton's cuffs and an impairment applied, preceded by the
     device's actuators (coordinate, peak torque, degree of freedom), cuffs and rate limit and the impairment's
     muscle factors."""
-    from musclewalk.model.assets import resolve_model
+    from musclewalk.model.assets import load_spec, resolve_model
     from musclewalk.model.devices import add_cuffs, device_dofs, load_device
     from musclewalk.model.impairments import apply_impairment, load_impairment
 
-    spec = mujoco.MjSpec.from_file(str(resolve_model(model)))
+    spec = load_spec(model)
     base = float(spec.compile().body_subtreemass[0])
     lines = []
     if impairment is not None:
         imp = load_impairment(impairment)
-        apply_impairment(spec, imp)
+        try:
+            apply_impairment(spec, imp)
+        except ValueError as exc:  # a muscle the model lacks: say which model
+            raise ValueError(f"{resolve_model(model)}: {exc}") from exc
         lines.append(f"impairment {imp.name}: {imp.description}")
         for m, f in imp.strength.items():
             lines.append(f"  {m:14s} max isometric force x {f:.2f}")

@@ -5,12 +5,15 @@ The reader turns the XML into frozen dataclasses. Units are SI throughout: metre
 to radians (limits, transition), N m/rad (stiffness) and N m s/rad (damping) here, at the I/O boundary.
 
 Anything the reader does not understand raises :class:`OsimError` naming the element tag, its ``name``
-attribute and its line in the file, so that a user can find it.
+attribute and its line in the file, so that a user can find it. What it reads but builds as something else is an
+:class:`OsimWarning` (``warnings.warn``) naming the elements: a ``Millard2012EquilibriumMuscle`` is built as a
+``Thelen2003Muscle`` (:data:`APPROXIMATED_MUSCLES`).
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,6 +26,19 @@ Vec3 = tuple[float, float, float]
 
 class OsimError(ValueError):
     """An .osim file that cannot be read; the message names the file, element, name and line."""
+
+
+class OsimWarning(UserWarning):
+    """An element of an .osim file that musclewalk reads but builds as something else (the message says what)."""
+
+
+#: The muscle model musclewalk builds every muscle as.
+BUILT_MUSCLE = "Thelen2003Muscle"
+#: Muscle classes read and built as :data:`BUILT_MUSCLE`, with a warning (class -> what is lost).
+APPROXIMATED_MUSCLES: dict[str, str] = {
+    "Millard2012EquilibriumMuscle": "its own force-length, force-velocity and tendon curves (and their parameters) "
+                                    "are replaced by Thelen 2003's with the Thelen defaults",
+}
 
 
 @dataclass(frozen=True)
@@ -596,11 +612,14 @@ def read_osim(path: str | Path) -> OsimModel:
     muscles: list[Muscle] = []
     contact_forces: list[HuntCrossleyForce] = []
     clfs: list[CoordinateLimitForce] = []
+    approximated: dict[str, list[str]] = {}
     for fel in _elements(model.find("ForceSet")):
         if ctx.flag(fel, "isDisabled"):
             continue
-        if fel.tag in ("Thelen2003Muscle", "Millard2012EquilibriumMuscle"):
+        if fel.tag == BUILT_MUSCLE or fel.tag in APPROXIMATED_MUSCLES:
             muscles.append(_muscle(ctx, fel, known, set(coord_map)))
+            if fel.tag != BUILT_MUSCLE:
+                approximated.setdefault(fel.tag, []).append(f"{muscles[-1].name!r} (line {fel.sourceline})")
         elif fel.tag == "HuntCrossleyForce":
             contact_forces.append(_hunt_crossley(ctx, fel, geom_names))
         elif fel.tag == "CoordinateLimitForce":
@@ -611,6 +630,9 @@ def read_osim(path: str | Path) -> OsimModel:
     names = [m.name for m in muscles]
     if len(set(names)) != len(names):
         raise ctx.error(model, "duplicate muscle names")
+    for cls, which in approximated.items():
+        warnings.warn(f"{path}: musclewalk does not model the {cls} class; muscle(s) {', '.join(which)} are built as "
+                      f"{BUILT_MUSCLE}s ({APPROXIMATED_MUSCLES[cls]})", OsimWarning, stacklevel=2)
     for cel in _elements(model.find("ConstraintSet")):
         raise ctx.error(cel, "kinematic constraints are not supported")
 

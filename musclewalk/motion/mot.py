@@ -39,7 +39,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "MAX_RADIANS",
     "MotionFileError",
+    "check_angle_units",
     "MotionTable",
     "is_rotational",
     "read_mot",
@@ -291,7 +293,8 @@ def read_mot(
     Raises:
         MotionFileError: missing ``nRows`` / ``nColumns`` / ``endheader``, a bad header value, ``nRows`` or
             ``nColumns`` not matching the data, a ragged row, an empty / unknown / duplicate / missing column,
-            a non-numeric (or non-finite) value, or a time column that is not strictly increasing.
+            a non-numeric (or non-finite) value, a time column that is not strictly increasing, or bytes that
+            are not UTF-8 text.
         ValueError: ``path`` is a folder.
         FileNotFoundError: there is no such file.
         OSError: the file cannot be read.
@@ -301,11 +304,15 @@ def read_mot(
         raise ValueError(f"{p} is a folder, not an OpenSim .mot / .sto motion file")
     if not p.is_file():
         raise FileNotFoundError(f"motion file {p} does not exist")
-    with open(p, encoding="utf-8-sig", newline=None) as f:
-        lines = f.read().splitlines()
-
     def err(line: int, column: str | None, reason: str) -> MotionFileError:
         return MotionFileError(p, line, column, reason)
+
+    content = p.read_bytes()
+    try:
+        lines = content.decode("utf-8-sig").splitlines()
+    except UnicodeDecodeError as exc:
+        raise err(content[: exc.start].count(b"\n") + 1, None, f"not a text file (expected UTF-8 OpenSim "
+                  f"storage text): byte {exc.start} is {content[exc.start:exc.start + 1]!r}") from None
 
     if not lines:
         raise err(1, None, "empty file (expected a name line, a header and 'endheader')")
@@ -413,7 +420,7 @@ def read_mot(
         if row > 0 and not data[row, 0] > data[row - 1, 0]:
             raise err(
                 line_no, _column_label(columns, 0),
-                f"time {data[row, 0]!r} is not after the previous row's {data[row - 1, 0]!r}",
+                f"time {float(data[row, 0])!r} is not after the previous row's {float(data[row - 1, 0])!r}",
             )
         row += 1
         last_line = line_no
@@ -422,6 +429,26 @@ def read_mot(
 
     extra = {k: v for k, v in header.items() if k not in _STRUCTURAL_KEYS}
     return MotionTable(name, tuple(columns), data, in_degrees, extra, tuple(comments))
+
+
+#: The largest magnitude (rad) a rotational coordinate of a motion in radians may reach before its values are taken
+#: for degrees flagged as radians (``inDegrees=no``): two full turns.
+MAX_RADIANS = 4.0 * math.pi
+
+
+def check_angle_units(table: MotionTable, source: str | os.PathLike[str], *, limit: float = MAX_RADIANS) -> None:
+    """Raise :class:`MotionFileError` naming ``source`` (the file) and the column when ``table`` says its angles
+    are radians (``inDegrees=no``) but a rotational column reaches more than ``limit`` rad: degrees flagged as
+    radians (a walk's joint angles stay well within a turn). A table in degrees passes."""
+    if table.in_degrees:
+        return
+    for j, c in enumerate(table.columns):
+        if is_rotational(c) and table.n_rows:
+            worst = float(np.max(np.abs(table.data[:, j])))
+            if worst > limit:
+                raise MotionFileError(source, 1, repr(c), f"inDegrees=no, but the column reaches {worst:.4g} rad "
+                                      f"({math.degrees(worst):.4g} deg): are these degrees? Set inDegrees=yes "
+                                      "in the header if so")
 
 
 def _format(value: float, precision: int | None) -> str:

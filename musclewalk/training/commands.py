@@ -52,6 +52,9 @@ def config_from_args(a: argparse.Namespace) -> Any:
         if cfg.reward != "amp":
             raise ValueError("--style-weight / --goal-weight apply to --reward amp only")
         cfg = dataclasses.replace(cfg, reward_kwargs={**cfg.reward_kwargs, **weights})
+    from musclewalk.envs.make import check_env_kwargs
+
+    check_env_kwargs(cfg.env_id, cfg.effective_env_kwargs(), source)  # before a run folder is made
     return cfg
 
 

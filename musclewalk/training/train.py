@@ -128,7 +128,8 @@ def copy_encoder(source: str | os.PathLike[str], run_dir: Path) -> Path:
 
 
 def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
-    """Fail early if the artifact does not fit the env's observations (size, and layout where it records one)."""
+    """Fail early if the artifact does not fit the env's observations (size, and layout where it records one);
+    warn where it was fitted on another env's observations (its ``env_id``)."""
     from musclewalk.encoders import ENCODER_KINDS, load_encoder
     from musclewalk.encoders.base import read_artifact_meta
 
@@ -140,8 +141,15 @@ def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
         encoded = u.physics.layout
         layout = encoded if meta.get("layout") is not None else None
         load_encoder(encoder_dir, expected_layout=layout, expected_input_dim=encoded.size)
+        fitted_on = meta.get("env_id")
     finally:
         env.close()
+    if fitted_on is not None and fitted_on != config.env_id:
+        import warnings
+
+        warnings.warn(f"encoder {config.encoder}: fitted on observations of {fitted_on}, this run's env is "
+                      f"{config.env_id} (the same layout, but the encoder's normalisation and code are those of "
+                      f"{fitted_on}'s observations)", UserWarning, stacklevel=2)
 
 
 # ----------------------------------------------------------------------------------------------------- train

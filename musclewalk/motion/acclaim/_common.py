@@ -39,7 +39,9 @@ def tokens(line: str) -> list[str]:
 
 
 def read_lines(path: Path) -> list[str]:
-    """The file's lines (Latin-1, any newline convention)."""
+    """The file's lines (Latin-1, any newline convention); a folder is an :class:`AcclaimFileError`."""
+    if Path(path).is_dir():
+        raise AcclaimFileError(path, 1, "file", "is a folder, expected an Acclaim .asf / .amc text file")
     with open(path, encoding="latin-1", newline=None) as f:
         return f.read().splitlines()
 
