@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# The 3-D reflex walker draft (assets/controllers/reflex_3d_1.25_v3_draft.json) from the 2-D foot-flat walker, by a frontal-plane
+# assistance that fades out stage by stage (WalkConfig.frontal_assist, musclewalk/envs/assist.py; the curriculum of
+# Yu, Turk & Liu 2018), then three stages without it (a wider population, then 8 starts of 15 s for robustness). Each stage starts from the previous stage's best;
+# --generations is the generation at which each stage's best was found, so the chain reproduces the shipped file.
+# Run from the repository root with the package installed; the run folders land in runs/ (resumable: re-run).
+set -euo pipefail
+cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
+      --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
+four=(--episode-s 10 --phases 0.0 0.25 0.5 0.75)
+prev=assets/controllers/reflex_2d_1.25_v2_footflat.json
+stage() {  # stage NAME SEED GENERATIONS [more optimize options]
+    local out="runs/r3d_$1" seed="$2" gens="$3"
+    shift 3
+    musclewalk control optimize "${cost[@]}" --seed "$seed" --init-params "$prev" --generations "$gens" "$@" \
+        --out "$out"
+    prev="$out/best.json"
+}
+#     name         seed gens  assistance              CMA-ES step sizes                 starts, population
+stage assist_0.5    21   12   --frontal-assist 0.5    --sigma0 0.08 --frontal-sigma 0.3  "${four[@]}" --popsize 16
+stage assist_0.25   22    4   --frontal-assist 0.25   --sigma0 0.08 --frontal-sigma 0.3  "${four[@]}" --popsize 16
+stage assist_0.1    23   62   --frontal-assist 0.1    --sigma0 0.08 --frontal-sigma 0.3  "${four[@]}" --popsize 16
+stage assist_0.04   24   35   --frontal-assist 0.04   --sigma0 0.06 --frontal-sigma 0.2  "${four[@]}" --popsize 16
+stage assist_0.015  25    3   --frontal-assist 0.015  --sigma0 0.05 --frontal-sigma 0.15 "${four[@]}" --popsize 16
+stage free          26   34                           --sigma0 0.05 --frontal-sigma 0.15 "${four[@]}" --popsize 16
+stage free_pop32    27   57                           --sigma0 0.08 --frontal-sigma 0.15 "${four[@]}" --popsize 32
+stage robust        28   54                       --sigma0 0.05 --frontal-sigma 0.1 --episode-s 15 \
+    --phases 0.0 0.125 0.25 0.375 0.5 0.625 0.75 0.875 --popsize 24
+cp "$prev" assets/controllers/reflex_3d_1.25_v3_draft.json

@@ -1,0 +1,35 @@
+"""The committed reflex parameter files still do what their README says on today's physics (regression)."""
+
+import pytest
+
+from musclewalk.control.optimize import run_episode
+from musclewalk.control.params import ReflexParams
+from musclewalk.model.assets import ASSETS_DIR
+
+CONTROLLERS = ASSETS_DIR / "controllers"
+
+
+@pytest.mark.parametrize("name, seconds, phases", [
+    ("reflex_2d_1.25_v2_footflat.json", 10.0, (0.0, 0.6)),
+    ("reflex_2d_1.25_v2.json", 10.0, (0.0,)),
+    # the 3-D draft walks 20 s from phases 0 and 0.4 (assets/controllers/README.md); 10 s here
+    ("reflex_3d_1.25_v3_draft.json", 10.0, (0.0, 0.4)),
+])
+def test_shipped_walker_walks(name, seconds, phases):
+    p = ReflexParams.load(CONTROLLERS / name)
+    for phase in phases:
+        rec = run_episode(p, p.env_id, p.env_kwargs, seconds, phase)
+        speed = (rec.x[-1] - rec.x[0]) / rec.duration
+        assert not rec.fell and rec.duration == pytest.approx(seconds), (name, phase, rec.duration)
+        assert 1.15 < speed < 1.45, (name, phase, speed)
+
+
+def test_footflat_walker_stands_on_heel_and_toes():
+    """The foot-flat retune's point: heel and toe spheres both loaded on ~40 % of stance (the v2 file: ~10 %)."""
+    from musclewalk.control.optimize import flat_fraction
+
+    flat = {}
+    for name in ("reflex_2d_1.25_v2_footflat.json", "reflex_2d_1.25_v2.json"):
+        p = ReflexParams.load(CONTROLLERS / name)
+        flat[name] = flat_fraction(run_episode(p, p.env_id, p.env_kwargs, 6.0, 0.0))
+    assert flat["reflex_2d_1.25_v2_footflat.json"] > 0.3 > 0.15 > flat["reflex_2d_1.25_v2.json"]
