@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The 3-D reflex walker draft (assets/controllers/reflex_3d_1.25_v3_draft.json) from the 2-D foot-flat walker, by a frontal-plane
 # assistance that fades out stage by stage (WalkConfig.frontal_assist, musclewalk/envs/assist.py; the curriculum of
-# Yu, Turk & Liu 2018), then three stages without it (a wider population, then 8 starts of 15 s for robustness). Each stage starts from the previous stage's best;
+# Yu, Turk & Liu 2018), then four stages without it (a wider population, then 8 and 10 starts of 15 s for robustness). Each stage starts from the previous stage's best;
 # --generations is the generation at which each stage's best was found, so the chain reproduces the shipped file.
 # Run from the repository root with the package installed; the run folders land in runs/ (resumable: re-run).
 set -euo pipefail
@@ -26,4 +26,6 @@ stage free          26   34                           --sigma0 0.05 --frontal-si
 stage free_pop32    27   57                           --sigma0 0.08 --frontal-sigma 0.15 "${four[@]}" --popsize 32
 stage robust        28   54                       --sigma0 0.05 --frontal-sigma 0.1 --episode-s 15 \
     --phases 0.0 0.125 0.25 0.375 0.5 0.625 0.75 0.875 --popsize 24
+stage robust10      29   49                       --sigma0 0.04 --frontal-sigma 0.08 --episode-s 15 \
+    --phases 0.0 0.1 0.2 0.3 0.4 0.5 0.6 0.7 0.8 0.9 --popsize 24
 cp "$prev" assets/controllers/reflex_3d_1.25_v3_draft.json

@@ -12,8 +12,8 @@ CONTROLLERS = ASSETS_DIR / "controllers"
 @pytest.mark.parametrize("name, seconds, phases", [
     ("reflex_2d_1.25_v2_footflat.json", 10.0, (0.0, 0.6)),
     ("reflex_2d_1.25_v2.json", 10.0, (0.0,)),
-    # the 3-D draft walks 20 s from phases 0 and 0.4 (assets/controllers/README.md); 10 s here
-    ("reflex_3d_1.25_v3_draft.json", 10.0, (0.0, 0.4)),
+    # the 3-D draft walks 15-20 s from phases 0, 0.4, 0.6, 0.8 (assets/controllers/README.md); 10 s here
+    ("reflex_3d_1.25_v3_draft.json", 10.0, (0.0, 0.6)),
 ])
 def test_shipped_walker_walks(name, seconds, phases):
     p = ReflexParams.load(CONTROLLERS / name)
