@@ -542,11 +542,15 @@ def _new_state(cfg: OptimizeConfig) -> RunState:
 def _thaw(blob: bytes) -> RunState:
     """A :class:`RunState` from its pickle, with numpy's global RNG restored to its saved state."""
     st: RunState = pickle.loads(blob)
-    # CMA-ES samples from numpy's global RNG; pickling its bound ``randn`` made a private copy: point it back at
-    # the global one and restore that one's state
+    _restore_rng(st)
+    return st
+
+
+def _restore_rng(st: RunState) -> None:
+    """CMA-ES samples from numpy's global RNG; pickling its bound ``randn`` made a private copy: point it back at
+    the global one and restore that one's state."""
     st.es.opts["randn"] = np.random.randn
     np.random.set_state(st.rng_state)
-    return st
 
 
 _STATE_EXPECTED = "a pickled RunState (CMA-ES object, numpy RNG state, best so far, log) as control optimize writes it"
@@ -577,9 +581,8 @@ def read_state(path: Path, cfg: OptimizeConfig) -> RunState:
                          f"of a {cfg.dimension}-D controller")
     if not isinstance(st.log, list) or not isinstance(st.best_results, list):
         raise ValueError(f"{path}: fields 'log' and 'best_results' must be lists")
-    try:  # as _thaw does
-        st.es.opts["randn"] = np.random.randn
-        np.random.set_state(st.rng_state)
+    try:
+        _restore_rng(st)
     except (TypeError, ValueError, KeyError, AttributeError) as exc:
         raise ValueError(f"{path}: field 'rng_state' is not a numpy RNG state: {exc}") from exc
     return st

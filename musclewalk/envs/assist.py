@@ -22,6 +22,9 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
+#: The coordinate pulled toward its value at the reset (the heading); the others are pulled toward 0.
+HEADING = "pelvis_rotation"
+
 #: Coordinate: (stiffness, damping) at ``frontal_assist = 1`` (N m/rad and N m s/rad; pelvis_tz: N/m, N s/m).
 #: The list stiffness is twice the model's gravitational toppling stiffness (m g h = 75 kg 9.81 m/s^2 1 m).
 FRONTAL_ASSIST_GAINS: dict[str, tuple[float, float]] = {
@@ -31,6 +34,12 @@ FRONTAL_ASSIST_GAINS: dict[str, tuple[float, float]] = {
     "hip_adduction_r": (500.0, 20.0),
     "hip_adduction_l": (500.0, 20.0),
 }
+
+
+def assist_targets(names: tuple[str, ...], q0: FloatArray) -> FloatArray:
+    """Where each assisted coordinate is pulled (rad, m), shape ``(k,)``: :data:`HEADING` to its value ``q0`` at
+    the reset, every other to 0. ``names`` and ``q0`` (the coordinates' values at the reset) in the same order."""
+    return np.where(np.array([n == HEADING for n in names]), q0, 0.0)
 
 
 def assist_forces(q: FloatArray, qd: FloatArray, target: FloatArray, stiffness: FloatArray, damping: FloatArray,

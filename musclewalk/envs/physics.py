@@ -125,6 +125,7 @@ class WalkPhysics:
         self._pelvis = int(m.body("pelvis").id)
         self._pelvis_ty_qadr = int(qadr[names.index("pelvis_ty")])
         self._spheres = np.array([g for g in contact_geoms(m) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE])
+        self._sphere_index = {int(g): k for k, g in enumerate(self._spheres)}  # geom id -> sphere_loads position
         self.layout: ObservationLayout = walk_layout(self.muscles, self.coordinates, bodies)
         L = self.layout
         buf = self._buf = FlatView(self.data, self._ARRAYS)
@@ -299,7 +300,7 @@ class WalkPhysics:
         out = np.zeros(len(self._spheres))
         if d.ncon == 0:
             return out
-        pos = {int(g): k for k, g in enumerate(self._spheres)}
+        pos = self._sphere_index
         f = np.zeros(6)
         for i in range(d.ncon):
             c = d.contact[i]

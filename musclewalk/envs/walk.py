@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from musclewalk.envs.assist import FRONTAL_ASSIST_GAINS, assist_forces, assist_targets
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import ObservationLayout, with_phase
 from musclewalk.envs.physics import WalkPhysics, instrument
@@ -292,19 +293,18 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._last_obs = np.zeros(self._obs_size, dtype=np.float32)
         self._renderer: BodyRenderer | None = None  # created by the first render()
         self._assist: tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray] | None = None
+        self._assist_names = tuple(FRONTAL_ASSIST_GAINS)
+        self._assist_target = np.zeros(len(self._assist_names))
         if cfg.frontal_assist > 0:
-            from musclewalk.envs.assist import FRONTAL_ASSIST_GAINS
-
             missing = [c for c in FRONTAL_ASSIST_GAINS if c not in free]
             if missing:
                 raise ValueError(f"frontal_assist needs the 3-D model's frontal coordinates; {cfg.model!r} locks "
                                  f"{missing}")
-            names = list(FRONTAL_ASSIST_GAINS)
+            names = self._assist_names
             gains = np.array([FRONTAL_ASSIST_GAINS[c] for c in names])
             self._assist = (np.array([p.coordinates.index(c) for c in names], dtype=np.intp),
                             np.array([model.joint(c).dofadr[0] for c in names], dtype=np.intp), gains[:, 0],
                             gains[:, 1])
-            self._assist_target = np.zeros(len(names))
 
     # -- gymnasium API ---------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -338,9 +338,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._ref_pos = ref_pos[:, self._track_ref]
         self._ref_vel = ref_vel[:, self._track_ref]
         self._steps = 0
-        if self._assist is not None:  # pulled toward 0, and pelvis_rotation toward its heading at the reset
-            q0 = p.coordinate_values()[self._assist[0]]
-            self._assist_target = np.where(np.arange(len(q0)) == 1, q0, 0.0)
+        if self._assist is not None:
+            self._assist_target = assist_targets(self._assist_names, p.coordinate_values()[self._assist[0]])
         obs = self._observation(p.observation(cfg.absolute_positions))
         self._last_obs = obs
         return obs, {"phase": phase, "time": 0.0, "pelvis_height": p.pelvis_height()}
@@ -352,8 +351,6 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                              f"got {a.shape}")
         p = self.physics
         if self._assist is not None:
-            from musclewalk.envs.assist import assist_forces
-
             idx, dofs, kp, kd = self._assist
             p.set_external_at(dofs, assist_forces(p.coordinate_values()[idx], p.coordinate_speeds()[idx],
                                                   self._assist_target, kp, kd, self.config.frontal_assist))

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import musclewalk.envs  # noqa: F401  (registers the ids)
-from musclewalk.envs.assist import FRONTAL_ASSIST_GAINS, assist_forces
+from musclewalk.envs.assist import FRONTAL_ASSIST_GAINS, HEADING, assist_forces, assist_targets
 
 
 def test_assist_forces_by_hand():
@@ -20,6 +20,14 @@ def test_assist_forces_by_hand():
     assert not assist_forces(q, qd, target, kp, kd, 0.0).any()
     assert set(FRONTAL_ASSIST_GAINS) == {"pelvis_list", "pelvis_rotation", "pelvis_tz", "hip_adduction_r",
                                          "hip_adduction_l"}
+
+
+def test_assist_targets_hold_the_heading_and_zero_the_rest():
+    names = tuple(FRONTAL_ASSIST_GAINS)
+    q0 = np.array([0.1, 0.7, 0.3, -0.2, 0.05])
+    t = assist_targets(names, q0)
+    assert HEADING == "pelvis_rotation" and names[1] == HEADING
+    np.testing.assert_array_equal(t, [0.0, 0.7, 0.0, 0.0, 0.0])
 
 
 def _list_after(assist, seconds=0.6):
