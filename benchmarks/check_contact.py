@@ -21,8 +21,8 @@ import mujoco
 import numpy as np
 
 from musclewalk.model.assets import load_model
+from musclewalk.model.build import integrator_enum
 from musclewalk.model.kinematics import couplings
-from musclewalk.model.mjcf_build import integrator_enum
 from musclewalk.model.simulate import constant_excitation, random_excitation, simulate, standing_state
 from musclewalk.model.stepping import PHYSICS, make_stepper
 

@@ -12,7 +12,7 @@ if "DISPLAY" not in os.environ:  # offscreen rendering on a headless machine; mu
 
 
 def _cmd_model_build(a: argparse.Namespace) -> int:
-    from musclewalk.model.mjcf_build import write_xml
+    from musclewalk.model.build import write_xml
 
     print(write_xml(a.osim, a.out))
     return 0

@@ -35,8 +35,8 @@ from musclewalk import __version__
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.envs import CURRENT_ENV_IDS
 from musclewalk.model.assets import ASSETS_DIR, MODELS, PASSIVE_DROP_CSV
+from musclewalk.model.build import build_xml
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
-from musclewalk.model.mjcf_build import build_xml
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
 from musclewalk.model.stepping import ThelenStepper
 from musclewalk.motion.mot import table_from_rollout, write_mot

@@ -1,4 +1,4 @@
-"""OpenSim import (``osim``), MJCF build (``mjcf_build``), muscle mapping (``muscle``), read-outs."""
+"""OpenSim import (``osim``), MJCF build (``build``; ``mjcf_build`` is its shim), muscle mapping, read-outs."""
 
 from musclewalk.model.assets import MODELS, load_model, model_path
 from musclewalk.model.osim import OsimError, OsimModel, read_osim
