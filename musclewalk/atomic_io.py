@@ -34,10 +34,11 @@ def default_mode(path: str | os.PathLike[str], directory: bool = False) -> None:
 
 
 @contextlib.contextmanager
-def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
+def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp", mode: int | None = None) -> Iterator[Path]:
     """Yield a temporary file name in ``path``'s folder (hidden, ending in ``suffix``) for a writer that wants
-    a file name; on success it gets plain permissions and is renamed onto ``path``, on error it is removed. A
-    reader (or a resumed run) never sees a partial file, and a crash leaves at most a hidden temporary file."""
+    a file name; on success it gets permissions ``mode`` (None: a plain ``open``'s) and is renamed onto
+    ``path``, on error it is removed. A reader (or a resumed run) never sees a partial file, and a crash leaves
+    at most a hidden temporary file."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     for stale in path.parent.glob(f".{glob.escape(path.name)}.*{suffix}"):  # left by a writer killed with -9
@@ -46,7 +47,10 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[
     os.close(fd)
     try:
         yield Path(tmp)
-        default_mode(tmp)
+        if mode is None:
+            default_mode(tmp)
+        else:
+            os.chmod(tmp, mode)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +36,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from musclewalk.atomic_io import atomic_path
 
 __all__ = [
     "MAX_RADIANS",
@@ -460,8 +461,9 @@ def _format(value: float, precision: int | None) -> str:
 def write_mot(path: str | os.PathLike[str], table: MotionTable, *, precision: int | None = None) -> None:
     """Write ``table`` as an OpenSim storage-version-1 file, atomically.
 
-    The file is first written to a temporary file in the destination directory, flushed and fsynced, then
-    moved over ``path`` with :func:`os.replace`, so readers never see a partial file.
+    The file is written through :func:`musclewalk.atomic_io.atomic_path` (a temporary file in the destination
+    folder, fsynced, then renamed over ``path``), so readers never see a partial file; an existing file keeps
+    its permissions.
 
     Args:
         path: destination (``.mot`` or ``.sto``).
@@ -485,22 +487,11 @@ def write_mot(path: str | os.PathLike[str], table: MotionTable, *, precision: in
         out.append("\t".join(_format(v, precision) for v in r))
     text = "\n".join(out) + "\n"
 
-    directory = p.parent if str(p.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        try:
-            mode = os.stat(p).st_mode & 0o777
-        except FileNotFoundError:
-            mode = 0o644
-        os.chmod(tmp, mode)
-        os.replace(tmp, p)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    try:  # an existing file keeps its permissions
+        mode: int | None = os.stat(p).st_mode & 0o777
+    except FileNotFoundError:
+        mode = None
+    with atomic_path(p, mode=mode) as tmp, open(tmp, "w", encoding="utf-8", newline="\n") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
