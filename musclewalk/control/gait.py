@@ -39,6 +39,7 @@ from musclewalk.envs.rollout import Rollout, record_episode
 from musclewalk.model.render import render_frame, write_animation
 from musclewalk.motion.gait_metrics import (
     heel_strikes_from_grf,
+    nanmean,
     rmse,
     segment_cycles,
     stance_fraction,
@@ -118,11 +119,6 @@ def reference_cycles(ctrl: ReflexController) -> dict[str, FloatArray]:
     return {j: np.rad2deg(pos[:, ref.index(f"{j}_r")]) for j, _ in JOINTS}
 
 
-def _nanmean(x: Sequence[float]) -> float:
-    a = np.asarray(x, dtype=np.float64)
-    return float(np.mean(a[np.isfinite(a)])) if np.isfinite(a).any() else float("nan")
-
-
 def gait_metrics(r: Rollout, extra: dict[str, FloatArray], ref: dict[str, FloatArray],
                  threshold: float = 50.0) -> tuple[dict[str, Any], dict[str, FloatArray]]:
     """Metrics of one episode (module docstring) and its gait cycles ``{"knee_angle_r": (n, N_PHASE) deg}``."""
@@ -161,9 +157,9 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
     keys = [k for k in episodes[0] if isinstance(episodes[0][k], (int, float)) and not isinstance(episodes[0][k], bool)]
     out: dict[str, Any] = {"episodes": len(episodes), "falls": int(sum(e["fell"] for e in episodes))}
     for k in keys:
-        out[k] = _nanmean([e[k] for e in episodes])
+        out[k] = nanmean([e[k] for e in episodes])
     for k in ("stance_fraction", "knee_swing_peak", "heel_strike_first", "stride_time", "stride_length"):
-        out[k] = _nanmean([e[f"{k}_{s}"] for e in episodes for s in "rl"])
+        out[k] = nanmean([e[f"{k}_{s}"] for e in episodes for s in "rl"])
     checks = {}
     for k, (lo, hi) in TARGETS.items():
         if k in ("stance_fraction", "knee_swing_peak", "heel_strike_first"):
