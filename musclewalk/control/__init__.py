@@ -3,7 +3,7 @@
 
 - :mod:`~musclewalk.control.policy`: :class:`Policy`, the package's one behaviour-policy interface
   (``make_env``, ``reset``, ``act``, ``describe``), used by data collection and demonstrations.
-- :mod:`~musclewalk.control.params`: the reflex controller's 37 (2-D) / 45 (3-D) named parameters, each a
+- :mod:`~musclewalk.control.params`: the reflex controller's 37 (2-D) / 47 (3-D) named parameters, each a
   multiplier of a nominal value with bounds, and the JSON parameter file (:class:`ReflexParams`).
 - :mod:`~musclewalk.control.reflex`: :class:`ReflexController`, Song & Geyer's (2015) spinal-reflex
   controller as adapted to gait14dof22musc for Learn to Move 2019 (sensors from the named observation layout,

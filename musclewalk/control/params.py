@@ -7,14 +7,20 @@ and offsets below are that code's nominal values). CMA-ES searches the multiplie
 :attr:`ParamSpec.bounds`.
 
 - 2-D (planar model): the 37 sagittal parameters :data:`SAGITTAL`.
-- 3-D: those plus the 8 frontal-plane ones :data:`FRONTAL` (45).
+- 3-D: those plus the 8 frontal-plane ones :data:`FRONTAL` and the 2 steering ones :data:`STEERING` (47).
+  The steering gains are the exception to "nominal 1": their nominal multiplier is 0 (no steering), so a
+  3-D set without them walks as it did.
 
 A parameter file (``musclewalk control optimize`` writes one, ``assets/controllers/`` ships some) is JSON::
 
-    {"format": "musclewalk.reflex", "version": 1, "dimension": 2,
+    {"format": "musclewalk.reflex", "version": 2, "dimension": 2,
      "params": {"theta_tgt": 1.12, ...},          # every parameter of that dimension, multipliers
      "env_id": "musclewalk/Walk2D-v1", "env_kwargs": {"init": "reference", "init_activation": 0.1},
      "target_speed": 1.25, "provenance": {...}}   # optional: how it was found
+
+Versions: 1 had 45 parameters in 3-D (no :data:`STEERING`); a version-1 3-D file still loads, with the
+steering multipliers at their nominal 0, which is exactly the controller it was tuned with. Version 2 files
+must list every parameter of their dimension.
 """
 
 from __future__ import annotations
@@ -34,7 +40,9 @@ from musclewalk.configs import atomic_write_json
 FloatArray = NDArray[np.float64]
 
 PARAMS_FORMAT = "musclewalk.reflex"
-PARAMS_VERSION = 1
+PARAMS_VERSION = 2
+#: Parameter-file versions this code reads.
+READABLE_VERSIONS = (1, 2)
 _DEG = math.pi / 180.0
 
 
@@ -124,15 +132,27 @@ FRONTAL: tuple[ParamSpec, ...] = (
     _gain("HAD_6_PG", 2.0, "1/rad", "hip adductor, swing frontal leg placement gain"),
 )
 
-assert len(SAGITTAL) == 37 and len(FRONTAL) == 8
+#: The 2 steering parameters of the 3-D controller (version 2): they correct the lateral drift that a heading
+#: error builds up. The frontal leg placement answers the lateral speed ``v_left`` (heading frame); with
+#: steering it answers ``v_left + ch_f (v_left_world - v_left) + cy_f y_left``, where ``v_left_world`` is the
+#: pelvis speed to the left of the *world's* forward axis and ``y_left`` the controller's estimate of its
+#: leftward displacement since the reset (integrated ``v_left_world``). Nominal multipliers are 0 (off).
+STEERING: tuple[ParamSpec, ...] = (
+    ParamSpec("ch_f", 1.0, 0.0, "1", (-1.0, 2.0),
+              "steering: weight of the world-frame lateral speed in the frontal placement (0: heading frame)", 0.0),
+    ParamSpec("cy_f", 1.0, 0.0, "1/s", (-2.0, 5.0),
+              "steering: lateral-displacement feedback of the frontal placement (1/s)", 0.0),
+)
+
+assert len(SAGITTAL) == 37 and len(FRONTAL) == 8 and len(STEERING) == 2
 
 
 def specs(dimension: int) -> tuple[ParamSpec, ...]:
-    """The parameter table of the 2-D (37) or 3-D (45) controller."""
+    """The parameter table of the 2-D (37) or 3-D (47) controller."""
     if dimension == 2:
         return SAGITTAL
     if dimension == 3:
-        return SAGITTAL + FRONTAL
+        return SAGITTAL + FRONTAL + STEERING
     raise ValueError(f"controller dimension must be 2 or 3, got {dimension!r}")
 
 
@@ -141,7 +161,7 @@ def names(dimension: int) -> tuple[str, ...]:
 
 
 def nominal(dimension: int) -> FloatArray:
-    """All-nominal multipliers (ones), shape ``(37,)`` or ``(45,)``."""
+    """All-nominal multipliers (ones; the steering ones 0), shape ``(37,)`` or ``(47,)``."""
     return np.array([s.nominal for s in specs(dimension)], dtype=np.float64)
 
 
@@ -169,7 +189,7 @@ class ReflexParams:
 
     Attributes:
         dimension: 2 or 3.
-        multipliers: shape ``(37,)`` or ``(45,)``, table order (:func:`names`).
+        multipliers: shape ``(37,)`` or ``(47,)``, table order (:func:`names`).
         env_id: the env it was tuned in (``musclewalk/Walk2D-v1``).
         env_kwargs: ``gymnasium.make`` keywords it was tuned with (``init``, ``init_activation``).
         target_speed: m/s it was tuned for (None: unknown).
@@ -209,6 +229,10 @@ class ReflexParams:
         """Parse a parameter file's object; every problem names ``source`` and the field."""
         if raw.get("format") != PARAMS_FORMAT:
             raise ValueError(f"{source}: field 'format' must be {PARAMS_FORMAT!r}, got {raw.get('format')!r}")
+        version = raw.get("version", 1)
+        if isinstance(version, bool) or version not in READABLE_VERSIONS:
+            raise ValueError(f"{source}: field 'version' must be one of {READABLE_VERSIONS}, got {version!r} "
+                             "(a newer musclewalk wrote it?)")
         dim = raw.get("dimension")
         if dim not in (2, 3):
             raise ValueError(f"{source}: field 'dimension' must be 2 or 3, got {dim!r}")
@@ -216,6 +240,8 @@ class ReflexParams:
         if not isinstance(params, Mapping):
             raise ValueError(f"{source}: field 'params' must be an object of name: multiplier")
         want = names(dim)
+        if version == 1 and dim == 3:  # version 1 had no steering: it ran with the gains off
+            params = {**{sp.name: sp.nominal for sp in STEERING}, **params}
         missing = [n for n in want if n not in params]
         unknown = sorted(set(params) - set(want))
         if missing or unknown:
@@ -275,8 +301,8 @@ def default_env_id(dimension: int) -> str:
 
 
 def extend(params: ReflexParams, dimension: int) -> FloatArray:
-    """Multipliers of ``params`` for a ``dimension``-D controller: a 2-D set gets nominal frontal parameters
-    for 3-D; a 3-D set keeps its sagittal ones for 2-D. Shape ``(37,)`` or ``(45,)``."""
+    """Multipliers of ``params`` for a ``dimension``-D controller: a 2-D set gets nominal frontal (and steering)
+    parameters for 3-D; a 3-D set keeps its sagittal ones for 2-D. Shape ``(37,)`` or ``(47,)``."""
     n2 = len(SAGITTAL)
     x = np.asarray(params.multipliers)
     if dimension == params.dimension:

@@ -14,7 +14,10 @@ layers, per leg, every control step:
    ``theta_f = +-pelvis_list`` (sign per leg), the pelvis velocity in its heading frame, the foot load
    ``vertical GRF / (m g)`` (contact: load > 0.1) and fibre forces over ``F_max`` (positive force feedback).
 2. **Supraspinal layer** (:func:`leg_commands`): leg-placement targets
-   ``alpha_tgt = c0 - cv v_forward - theta`` and (3-D) ``alpha_tgt_f = c0_f +- cv_f v_left - theta_f``,
+   ``alpha_tgt = c0 - cv v_forward - theta`` and (3-D) ``alpha_tgt_f = c0_f +- cv_f v_lat - theta_f`` with
+   ``v_lat = v_left + ch_f (v_left_world - v_left) + cy_f y_left`` (steering, parameter version 2: the
+   world-frame lateral speed and the leftward displacement since the reset, which the controller integrates;
+   ``ch_f = cy_f = 0`` is osim-rl's heading-frame ``v_left``),
    ``hip_tgt = alpha_tgt + knee_tgt / 2``, and in double support the trailing leg (larger
    ``alpha - alpha_tgt``) is told to start its swing.
 3. **Spinal layer**: a stance / swing state machine per leg (:class:`LegPhase`, :func:`update_phase`) gates
@@ -70,6 +73,9 @@ class BodySensors:
         theta: forward pitch (rad; ``-pelvis_tilt``, leaning forward > 0). dtheta: its rate (rad/s).
         roll: rightward roll (rad; ``pelvis_list``). droll: its rate (rad/s).
         v_forward: pelvis speed along its heading (m/s). v_left: to the left of the heading (m/s).
+        v_left_world: pelvis speed to the left of the world's forward (+X) axis (m/s; 0 in 2-D).
+        y_left: leftward pelvis displacement since the reset (m): not observed, the controller integrates
+            ``v_left_world`` (:meth:`ReflexController.act`); 0 as read from one observation.
     """
 
     theta: float
@@ -78,6 +84,8 @@ class BodySensors:
     droll: float
     v_forward: float
     v_left: float
+    v_left_world: float = 0.0
+    y_left: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -156,7 +164,7 @@ class SensorReader:
         v_fwd, v_right = vx * c - vz * s, vx * s + vz * c
         roll, droll = (float(obs[self._list]), float(obs[self._dlist])) if self.frontal else (0.0, 0.0)
         return BodySensors(-float(obs[self._tilt]), -float(obs[self._dtilt]), roll, droll, v_fwd,
-                           -v_right if self.frontal else 0.0)
+                           -v_right if self.frontal else 0.0, -vz if self.frontal else 0.0)
 
     def leg(self, obs: NDArray[np.floating], side: str) -> LegSensors:
         fy, fyc, hip, dhip, knee, dknee, ankle, add, fib, inv, (hc, ht) = self._legs[side]
@@ -193,13 +201,15 @@ class LegCommand:
 
 def leg_commands(p: dict[str, float], body: BodySensors, legs: dict[str, LegSensors]) -> dict[str, LegCommand]:
     """Leg-placement targets for both legs from the physical parameters ``p`` (:func:`params.physical`) and the
-    sensors; in double support the leg with the larger ``alpha - alpha_tgt`` (the trailing one) gets
-    ``swing_init``."""
+    sensors (the steering terms use ``body.v_left_world`` and ``body.y_left``); in double support the leg with
+    the larger ``alpha - alpha_tgt`` (the trailing one) gets ``swing_init``."""
     alpha_tgt = p["c0"] - p["cv"] * body.v_forward - body.theta
+    v_lat = (body.v_left + p.get("ch_f", 0.0) * (body.v_left_world - body.v_left)
+             + p.get("cy_f", 0.0) * body.y_left)
     out = {}
     for s in SIDES:
         sign = 1.0 if s == "r" else -1.0
-        alpha_tgt_f = (p.get("c0_f", 0.5 * math.pi) + sign * p.get("cv_f", 0.0) * body.v_left - sign * body.roll)
+        alpha_tgt_f = (p.get("c0_f", 0.5 * math.pi) + sign * p.get("cv_f", 0.0) * v_lat - sign * body.roll)
         out[s] = LegCommand(theta_tgt=p["theta_tgt"], alpha_tgt=alpha_tgt, alpha_delta=p["alpha_delta"],
                             alpha_tgt_f=alpha_tgt_f, hip_tgt=alpha_tgt + 0.5 * p["knee_tgt"],
                             knee_tgt=p["knee_tgt"], knee_sw_tgt=p["knee_sw_tgt"], knee_off_st=p["knee_off_st"],
@@ -382,6 +392,8 @@ class ReflexController:
     after :meth:`reset` from the feet's contact (a loaded foot in stance, the other in the swing sub-phase its
     posture shows, :meth:`LegPhase.start`); if neither foot carries any load yet (a reset whose contacts have
     not built up force), the lower foot (by the height of its calcn / toes origin) counts as the loaded one.
+    In 3-D it also integrates the pelvis' world-frame lateral speed into :attr:`y_left` (the steering's
+    displacement estimate, reset to 0 by :meth:`reset`), so it must see every observation of an episode.
 
     Args:
         params: the parameter set (its dimension must match the env's: 3-D needs hip adduction free).
@@ -401,6 +413,9 @@ class ReflexController:
         self.reader: SensorReader | None = None
         self.phases: dict[str, LegPhase] = {}
         self.stimulation: dict[str, dict[str, float]] = {}
+        #: The steering's estimate of the leftward displacement since the reset (m).
+        self.y_left = 0.0
+        self._dt = 0.0
 
     def make_env(self, max_episode_steps: int) -> gym.Env:
         import musclewalk.envs  # noqa: F401  (registers the ids)
@@ -432,6 +447,7 @@ class ReflexController:
         self.reader = SensorReader(u.observation_layout, muscles, fmax, weight, self.frontal)
         f = dict(zip(muscles, fmax))
         self._params["_planar_add"] = PLANAR_ABD * f["add_r"] / f["abd_r"] if f["abd_r"] > 0 else PLANAR_ABD
+        self._dt = float(u.dt)
         self._order = [(m.rsplit("_", 1)[1], {v: k for k, v in MUSCLE_GROUPS.items()}[m.rsplit("_", 1)[0]])
                        for m in muscles]
         self._env = u
@@ -440,12 +456,16 @@ class ReflexController:
         """Bind to ``env`` (already reset) and restart the state machine at the next :meth:`act`."""
         self.bind(env)
         self.phases = {}
+        self.y_left = 0.0
 
     def act(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         if self.reader is None:
             raise RuntimeError("call reset(env, rng) before act(obs)")
         rd = self.reader
         body = rd.body(obs)
+        if self.frontal:  # the displacement so far (the step's speed moves it on after this step's command)
+            body = replace(body, y_left=self.y_left)
+            self.y_left += body.v_left_world * self._dt
         legs = {s: rd.leg(obs, s) for s in SIDES}
         if not self.phases:
             if not (legs["r"].contact or legs["l"].contact):  # no ground force yet: the lower foot stands

@@ -172,7 +172,7 @@ def test_start_from_a_2d_file_in_3d(tmp_path):
     cfg = OptimizeConfig(**{**TINY, "env": "Walk3D", "generations": 1, "init_params": str(tmp_path / "p2.json"),
                             "frontal_sigma": 0.5})
     r = optimize(cfg, tmp_path / "run3d")
-    assert r.best.dimension == 3 and r.best.multipliers.shape == (45,)
+    assert r.best.dimension == 3 and r.best.multipliers.shape == (47,)
     with open(tmp_path / "run3d" / "state.pkl", "rb") as f:
         es = pickle.load(f).es
     assert es.x0[0] == pytest.approx(1.1) and es.x0[40] == pytest.approx(1.0)

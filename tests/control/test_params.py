@@ -9,9 +9,9 @@ from musclewalk.control.params import ReflexParams
 
 
 def test_tables_have_osim_rl_sizes_and_unique_names():
-    assert len(P.specs(2)) == 37 and len(P.specs(3)) == 45
-    assert len(set(P.names(3))) == 45
-    assert P.names(3)[:37] == P.names(2)
+    assert len(P.specs(2)) == 37 and len(P.specs(3)) == 47  # osim-rl's 37 / 45, and musclewalk's 2 steering
+    assert len(set(P.names(3))) == 47
+    assert P.names(3)[:37] == P.names(2) and P.names(3)[45:] == ("ch_f", "cy_f")
     with pytest.raises(ValueError, match="dimension must be 2 or 3"):
         P.specs(4)
 
@@ -74,5 +74,27 @@ def test_missing_file_and_wrong_shape(tmp_path):
 def test_extend_2d_to_3d_and_back():
     p = ReflexParams(2, np.full(37, 2.0))
     x3 = P.extend(p, 3)
-    assert x3.shape == (45,) and np.all(x3[:37] == 2.0) and np.all(x3[37:] == 1.0)
+    assert x3.shape == (47,) and np.all(x3[:37] == 2.0) and np.all(x3[37:45] == 1.0) and np.all(x3[45:] == 0.0)
     assert np.all(P.extend(ReflexParams(3, x3), 2) == 2.0)
+
+
+def test_version_1_3d_file_loads_with_steering_off_and_version_2_needs_it(tmp_path):
+    x = P.nominal(3)
+    x[:45] = 1.5
+    raw = ReflexParams(3, x, "musclewalk/Walk3D-v3").to_dict()
+    assert raw["version"] == 2 and set(raw["params"]) >= {"ch_f", "cy_f"}
+    v1 = {**raw, "version": 1, "params": {k: v for k, v in raw["params"].items() if k not in ("ch_f", "cy_f")}}
+    p1 = ReflexParams.from_dict(v1)
+    assert p1.values["ch_f"] == 0.0 and p1.values["cy_f"] == 0.0 and np.all(p1.multipliers[:45] == 1.5)
+    with pytest.raises(ValueError, match=r"missing \['ch_f', 'cy_f'\]"):
+        ReflexParams.from_dict({**v1, "version": 2}, "f.json")
+    with pytest.raises(ValueError, match="f.json: field 'version' must be one of"):
+        ReflexParams.from_dict({**raw, "version": 3}, "f.json")
+
+
+def test_steering_nominal_is_off_and_bounds_allow_both_signs():
+    sp = {s.name: s for s in P.STEERING}
+    assert [s.nominal for s in P.STEERING] == [0.0, 0.0]
+    assert sp["cy_f"].bounds[0] < 0 < sp["cy_f"].bounds[1] and sp["cy_f"].unit == "1/s"
+    lo, hi = P.bounds(3)
+    assert np.all(lo <= P.nominal(3)) and np.all(P.nominal(3) <= hi)

@@ -90,6 +90,44 @@ def test_swing_leg_selection_in_double_support():
     assert not cmd["r"].swing_init and not cmd["l"].swing_init
 
 
+def test_steering_terms_of_the_frontal_placement_hand_derived():
+    """alpha_tgt_f = c0_f +- cv_f (v_left + ch_f (v_left_world - v_left) + cy_f y_left) -+ roll."""
+    x = P.nominal(3)
+    names = P.names(3)
+    x[names.index("ch_f")], x[names.index("cy_f")] = 0.5, 2.0
+    p = P.physical(3, x)
+    body = BodySensors(theta=0.0, dtheta=0.0, roll=1 * DEG, droll=0.0, v_forward=1.2, v_left=0.1,
+                       v_left_world=0.3, y_left=-0.25)
+    cmd = leg_commands(p, body, {"r": leg(), "l": leg(contact=False)})
+    v_lat = 0.1 + 0.5 * (0.3 - 0.1) + 2.0 * -0.25                     # = -0.3 m/s
+    c0_f, cv_f = 70 * DEG + 20 * DEG, 5 * DEG                          # nominal offsets + scales
+    assert cmd["r"].alpha_tgt_f == pytest.approx(c0_f + cv_f * v_lat - 1 * DEG)
+    assert cmd["l"].alpha_tgt_f == pytest.approx(c0_f - cv_f * v_lat + 1 * DEG)
+    # nominal (steering off): the heading-frame lateral speed alone, whatever the displacement
+    p0 = P.physical(3, P.nominal(3))
+    cmd0 = leg_commands(p0, body, {"r": leg(), "l": leg(contact=False)})
+    assert cmd0["r"].alpha_tgt_f == pytest.approx(c0_f + cv_f * 0.1 - 1 * DEG)
+
+
+def test_controller_integrates_the_world_lateral_displacement():
+    env = gym.make("musclewalk/Walk3D-v3", max_episode_steps=20)
+    obs, _ = env.reset(seed=0)
+    c = ReflexController(ReflexParams.nominal(3))
+    c.reset(env)
+    u = env.unwrapped
+    i_vz = u.observation_layout.index("joint_vel", "pelvis_tz")
+    expected = 0.0
+    for k in range(5):
+        o = np.array(obs, dtype=np.float64)
+        o[i_vz] = -0.2 * (k + 1)                           # pelvis moving left (-Z is left) at 0.2 (k+1) m/s
+        c.act(o)
+        expected += 0.2 * (k + 1) * u.dt
+    assert c.y_left == pytest.approx(expected) and u.dt == pytest.approx(0.01)
+    c.reset(env)
+    assert c.y_left == 0.0
+    env.close()
+
+
 def test_stance_reflexes_against_hand_derived_values():
     """Stance (single support), 3-D, nominal gains; every term worked out by hand."""
     p = P.physical(3, P.nominal(3))
