@@ -20,7 +20,8 @@ This module is the one reader of that contract (its names are the constants belo
   :func:`musclewalk.training.run.read_train_config`).
 - The encoder of a run is always its copy ``RUN/encoder`` (:class:`RunEncoder`, with its ``kind`` from the copy's
   ``artifact.json``): paths inside a run are relative to the run and resolved against where it is now, so a run
-  can move. The ``encoder`` field of config.json is the artifact the copy was made from (provenance only): a
+  can move. The ``encoder`` field of config.json is the artifact the copy was made from, as a path relative to
+  the run folder (provenance only; runs before 2026-12-18 recorded it absolute): a
   config naming an encoder whose copy is missing is an error, never a fall-back to the recorded path.
 - :func:`load_run`: the policy (:class:`LoadedRun`), every file checked at the boundary (:func:`check_model_file`,
   :func:`load_vecnormalize`): a missing file is a FileNotFoundError, a truncated or mismatched one a ValueError,

@@ -237,7 +237,8 @@ class TrainConfig:
 
     def resolved(self) -> TrainConfig:
         """The config as recorded in ``RUN/config.json``: ``obs_normalization`` made concrete, the reward's env
-        kwargs merged into ``env_kwargs`` (so evaluation rebuilds the training env) and the encoder path absolute.
+        kwargs merged into ``env_kwargs`` (so evaluation rebuilds the training env) and the encoder path absolute
+        (``RUN/config.json`` then stores it relative to the run, :func:`musclewalk.training.train.recorded_config`).
         Idempotent."""
         enc = None if self.encoder is None else str(Path(self.encoder).expanduser().resolve())
         return dataclasses.replace(self, obs_normalization=self.resolved_obs_normalization,

@@ -13,6 +13,7 @@ checkpoints are callbacks (:mod:`musclewalk.training.callbacks`).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -115,6 +116,15 @@ def versions(env_id: str) -> dict[str, Any]:
     }
 
 
+def recorded_config(config: TrainConfig, run_dir: Path) -> TrainConfig:
+    """``config`` as ``RUN/config.json`` records it: the encoder artifact the run's copy was made from as a path
+    relative to the run folder (``../enc_pca``), so a committed config holds no machine path; ``config.encoder``
+    must be absolute (:meth:`TrainConfig.resolved`)."""
+    if config.encoder is None:
+        return config
+    return dataclasses.replace(config, encoder=os.path.relpath(config.encoder, run_dir.resolve()))
+
+
 def copy_encoder(source: str | os.PathLike[str], run_dir: Path) -> Path:
     """Copy the encoder artifact into ``RUN/encoder`` (through a hidden temporary folder and a rename,
     :func:`~musclewalk.atomic_io.atomic_write_dir`); an existing ``RUN/encoder`` is kept."""
@@ -206,6 +216,8 @@ def _train(config: TrainConfig, run_dir: str | os.PathLike[str], restart: bool =
         raise ValueError(f"{run} already holds a run; continue it with --resume {run} or choose another --out")
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
+    if restart and config.encoder is not None:  # the run's own record: its encoder path is relative to the run
+        config = dataclasses.replace(config, encoder=str(run / config.encoder))
     cfg = config.resolved()
     venv = None
     try:
@@ -221,7 +233,7 @@ def _train(config: TrainConfig, run_dir: str | os.PathLike[str], restart: bool =
                     max_grad_norm=cfg.max_grad_norm, policy_kwargs=policy_kwargs(cfg, encoder_dir),
                     tensorboard_log=str(run / TENSORBOARD_DIR), seed=cfg.seed, device=cfg.device, verbose=0)
         # from here on the folder is a run: a kill leaves config.json, and --resume starts it again
-        atomic_write_json(run / CONFIG_FILE, cfg.to_dict())
+        atomic_write_json(run / CONFIG_FILE, recorded_config(cfg, run).to_dict())
         atomic_write_json(run / VERSIONS_FILE, versions(cfg.env_id))
         if cfg.demonstrations is not None:
             _clone(model, cfg, run, venv)
@@ -340,7 +352,7 @@ def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> Tra
     remove_temp_files(run / CHECKPOINT_DIR)
     remove_temp_files(run)
     if cfg.encoder is not None and not (run / ENCODER_DIR).is_dir():
-        copy_encoder(cfg.encoder, run)
+        copy_encoder(run / cfg.encoder, run)  # relative to the run (an absolute path of older runs stays)
     path = latest_state(run, cfg)
     if path is None:  # killed before the first checkpoint: start over with the recorded config
         shutil.rmtree(run / TENSORBOARD_DIR, ignore_errors=True)

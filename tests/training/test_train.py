@@ -91,6 +91,9 @@ def test_frozen_encoder_run_is_self_contained(tmp_path, pca_dir):
     run = res.run_dir
     assert (run / "encoder" / "artifact.json").is_file() and not (run / "vecnormalize.pkl").exists()
     assert read_config(run)["obs_normalization"] == "none"
+    # provenance relative to the run: no machine path in a config that gets committed
+    assert read_config(run)["encoder"] == os.path.relpath(pca_dir.resolve(), run.resolve())
+    assert not os.path.isabs(read_config(run)["encoder"])
     # the walk preset's phase observation: 296 entries to the encoder, the 2 phase entries joined to its code
     assert read_config(run)["env_kwargs"]["phase_observation"] is True
     fresh = FrozenEncoderExtractor(gym.spaces.Box(-np.inf, np.inf, (298,), np.float32), str(pca_dir),
@@ -109,6 +112,21 @@ def test_frozen_encoder_run_is_self_contained(tmp_path, pca_dir):
     assert _linears(loaded.model.policy.mlp_extractor.policy_net) == [312] * 3
     obs, _ = loaded.make_env().reset(seed=1)
     assert loaded.model.action_space.contains(loaded.predict(obs).astype(np.float32))
+
+
+def test_restart_before_the_first_checkpoint_keeps_the_relative_encoder(tmp_path, pca_dir, monkeypatch):
+    """A run killed before its first checkpoint starts over from its own record, whose encoder path is relative
+    to the run, wherever the resume is called from."""
+    run = train(tiny_config(encoder=str(pca_dir), total_timesteps=128, checkpoint_freq=128), tmp_path / "a" / "run")
+    run_dir = run.run_dir
+    recorded = read_config(run_dir)["encoder"]
+    (run_dir / "model.zip").unlink()
+    shutil.rmtree(run_dir / "checkpoints")
+    shutil.rmtree(run_dir / "encoder")           # the copy is made again from the recorded source
+    monkeypatch.chdir(tmp_path / "a")            # a relative path read against the cwd would miss the artifact
+    res = resume(run_dir.resolve())
+    assert res.num_timesteps == 128 and read_config(run_dir)["encoder"] == recorded
+    assert (run_dir / "encoder" / "artifact.json").is_file()
 
 
 def test_latest_state_prefers_the_newest(tmp_path, raw_run):
