@@ -19,7 +19,13 @@ its cost (:func:`episode_cost`) is
     + flat_weight |flat_fraction - 0.4|             share of stance with heel and toes both loaded, mean over
                                                     feet (humans: foot flat from ~15 % to ~55 % of stance)
 
-and the candidate's cost is the mean over its starts. With ``fall_survival_only`` a fallen episode costs only
+and the candidate's cost is the mean over its starts. With ``phase_jitter`` j > 0 the starts are drawn anew
+every generation (:func:`generation_phases`: each phase moved by U(-j, j) of a cycle, one draw for the whole
+population, seeded by ``seed`` and the generation): a controller tuned on fixed starts learns those few
+trajectories (a start 1e-16 of a cycle away can fall), one tuned on moving starts must walk from all of them.
+The best so far is then re-evaluated on every generation's starts and its cost is the mean of its
+evaluations (a lucky draw does not keep a candidate best; a challenger replaces it when its one cost is
+lower). With ``fall_survival_only`` a fallen episode costs only
 ``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``: while nothing walks yet (3-D from a 2-D start) the
 gait-quality terms then cannot outweigh a longer survival, and every fall costs more than any walk whose
 quality terms stay under fall_weight / 5. CMA-ES (``cma``, bounds from the parameter table) asks a
@@ -106,13 +112,15 @@ class OptimizeConfig:
         "help": "parameter file to start from (a 2-D file starts 3-D with nominal frontal parameters); none: nominal"})
     sigma0: float = field(default=0.1, metadata={"help": "initial CMA-ES step size (multiplier units)"})
     frontal_sigma: float | None = field(default=None, metadata={
-        "help": "initial step size of the 8 frontal parameters (3-D; none: sigma0)"})
+        "help": "initial step size of the 10 frontal and steering parameters (3-D; none: sigma0)"})
     popsize: int = field(default=16, metadata={"help": "CMA-ES population per generation"})
     generations: int = field(default=100, metadata={"help": "stop after this many generations"})
     max_minutes: float | None = field(default=None, metadata={"help": "stop after this much wall time (min)"})
     episode_s: float = field(default=10.0, metadata={"help": "episode length T (s)"})
     phases: tuple[float, ...] = field(default=(0.0,), metadata={
         "help": "reference phases the episodes of each candidate start at (several: robustness)"})
+    phase_jitter: float = field(default=0.0, metadata={
+        "help": "move every start phase by U(-j, j) cycles, drawn anew each generation (robustness; 0: fixed)"})
     init_activation: float = field(default=0.1, metadata={
         "help": "every muscle's activation at reset (the stance leg's force feedback needs > 0 to start)"})
     reference: str = field(default="overground", metadata={
@@ -168,6 +176,8 @@ class OptimizeConfig:
             raise ValueError(f"OptimizeConfig.max_minutes must be > 0 or none, got {self.max_minutes!r}")
         if not self.phases:
             raise ValueError("OptimizeConfig.phases needs at least one starting phase")
+        if not (isinstance(self.phase_jitter, (int, float)) and 0.0 <= self.phase_jitter <= 0.5):
+            raise ValueError(f"OptimizeConfig.phase_jitter must be in [0, 0.5] cycles, got {self.phase_jitter!r}")
         if not 0.0 <= self.init_activation <= 1.0:
             raise ValueError(f"OptimizeConfig.init_activation must be in [0, 1], got {self.init_activation!r}")
 
@@ -428,17 +438,29 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
                          {g: (larr[:, sel].sum(axis=1) if len(larr) else np.zeros(0)) for g, sel in groups.items()})
 
 
-def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig) -> list[EpisodeResult]:
-    """Every start of one candidate (multipliers ``x``)."""
+def generation_phases(cfg: OptimizeConfig, generation: int) -> tuple[float, ...]:
+    """The start phases (cycle fractions in [0, 1)) of generation ``generation`` (0-based): ``cfg.phases``, each
+    moved by U(-phase_jitter, phase_jitter) from a generator seeded by ``(seed, generation)`` when the jitter
+    is > 0. Pure: a resumed run draws the same starts."""
+    if cfg.phase_jitter <= 0:
+        return cfg.phases
+    rng = np.random.default_rng([cfg.seed, generation])
+    moved = np.mod(np.asarray(cfg.phases) + rng.uniform(-cfg.phase_jitter, cfg.phase_jitter, len(cfg.phases)), 1.0)
+    return tuple(float(p) for p in moved)
+
+
+def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig,
+                       phases: Sequence[float] | None = None) -> list[EpisodeResult]:
+    """Every start of one candidate (multipliers ``x``): ``phases``, default ``cfg.phases``."""
     params = ReflexParams(cfg.dimension, np.asarray(x, dtype=np.float64), cfg.env_id, cfg.env_kwargs, cfg.speed)
     ref = reference_cycles() if cfg.gait_weight > 0 else None
     return [episode_cost(run_episode(params, cfg.env_id, cfg.env_kwargs, cfg.episode_s, ph), cfg, ph, ref)
-            for ph in cfg.phases]
+            for ph in (cfg.phases if phases is None else phases)]
 
 
-def _evaluate_job(job: tuple[list[float], dict[str, Any]]) -> list[EpisodeResult]:
-    x, cfg = job
-    return evaluate_candidate(x, OptimizeConfig.from_dict(cfg))
+def _evaluate_job(job: tuple[list[float], dict[str, Any], list[float]]) -> list[EpisodeResult]:
+    x, cfg, phases = job
+    return evaluate_candidate(x, OptimizeConfig.from_dict(cfg), phases)
 
 
 # -- parallel evaluation -------------------------------------------------------------------------------------
@@ -462,9 +484,12 @@ class Evaluator:
 
             self._pool = mp.get_context("spawn").Pool(cfg.workers)
 
-    def map(self, xs: Sequence[Sequence[float]]) -> list[list[EpisodeResult]]:
+    def map(self, xs: Sequence[Sequence[float]],
+            phases: Sequence[float] | None = None) -> list[list[EpisodeResult]]:
+        """Each candidate's episodes from ``phases`` (default: the config's)."""
         cfg = self.cfg.to_dict()
-        jobs = [([float(v) for v in x], cfg) for x in xs]
+        starts = [float(p) for p in (self.cfg.phases if phases is None else phases)]
+        jobs = [([float(v) for v in x], cfg, starts) for x in xs]
         if self._ray is not None:
             ray, remote = self._ray
             return list(ray.get([remote.remote(j) for j in jobs]))
@@ -502,6 +527,10 @@ class RunState:
     best_cost: float = math.inf
     best_results: list[EpisodeResult] = field(default_factory=list)
     log: list[dict[str, float]] = field(default_factory=list)
+    #: How many generations' starts ``best_cost`` averages (phase_jitter > 0 re-evaluates the best).
+    best_evaluations: int = 0
+    #: The generation (1-based) that found the best (0: not recorded, states written before it was).
+    best_generation: int = 0
 
 
 @dataclass(frozen=True)
@@ -641,10 +670,12 @@ def plot_curve(log: Sequence[dict[str, float]], path: str | os.PathLike[str], ti
 
 def _best_params(cfg: OptimizeConfig, st: RunState, command: str | None) -> ReflexParams:
     res = st.best_results
-    found = next((int(r["generation"]) for r in st.log if r["best_cost"] == st.best_cost), st.generation)
+    found = st.best_generation or next((int(r["generation"]) for r in st.log if r["best_cost"] == st.best_cost),
+                                       st.generation)
     prov = {"optimizer": "CMA-ES (cma)", "command": command, "seed": cfg.seed, "generation": st.generation,
             "best_generation": found,
             "episodes": st.episodes, "wall_min": round(st.wall_s / 60, 3), "cost": st.best_cost,
+            "cost_evaluations": st.best_evaluations,
             "starts": [dataclasses.asdict(r) for r in res], "config": cfg.to_dict()}
     return ReflexParams(cfg.dimension, np.asarray(st.best_x), cfg.env_id, cfg.env_kwargs, cfg.speed, prov)
 
@@ -681,14 +712,22 @@ def optimize(cfg: OptimizeConfig, run_dir: str | os.PathLike[str], *, command: s
                     break
                 t0 = time.perf_counter()
                 xs = st.es.ask()
-                results = ev.map(xs)
+                phases = generation_phases(cfg, st.generation)
+                again = cfg.phase_jitter > 0 and st.best_x is not None  # re-evaluate the best on these starts
+                results = ev.map(list(xs) + ([st.best_x] if again else []), phases)
+                st.episodes += sum(len(rs) for rs in results)
+                if again:
+                    rs = results.pop()
+                    n = st.best_evaluations
+                    st.best_cost = (st.best_cost * n + float(np.mean([r.cost for r in rs]))) / (n + 1)
+                    st.best_evaluations, st.best_results = n + 1, rs
                 costs = [float(np.mean([r.cost for r in rs])) for rs in results]
                 st.es.tell(xs, costs)
                 k = int(np.argmin(costs))
                 if costs[k] < st.best_cost:
                     st.best_cost, st.best_x, st.best_results = costs[k], [float(v) for v in xs[k]], results[k]
+                    st.best_evaluations, st.best_generation = 1, st.generation + 1
                 st.generation += 1
-                st.episodes += sum(len(rs) for rs in results)
                 st.wall_s += time.perf_counter() - t0
                 mean = lambda rs, a: float(np.mean([getattr(r, a) for r in rs]))  # noqa: E731
                 row = {"generation": st.generation, "episodes": st.episodes, "wall_min": st.wall_s / 60,

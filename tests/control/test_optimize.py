@@ -176,3 +176,32 @@ def test_start_from_a_2d_file_in_3d(tmp_path):
     with open(tmp_path / "run3d" / "state.pkl", "rb") as f:
         es = pickle.load(f).es
     assert es.x0[0] == pytest.approx(1.1) and es.x0[40] == pytest.approx(1.0)
+
+
+def test_generation_phases_jitter_is_seeded_per_generation():
+    from musclewalk.control.optimize import generation_phases
+
+    fixed = OptimizeConfig(**TINY, phases=(0.0, 0.5))
+    assert generation_phases(fixed, 7) == (0.0, 0.5)
+    cfg = OptimizeConfig(**TINY, phases=(0.0, 0.5), phase_jitter=0.05, seed=3)
+    g0, g1 = generation_phases(cfg, 0), generation_phases(cfg, 1)
+    assert g0 == generation_phases(cfg, 0) and g0 != g1            # reproducible, fresh every generation
+    for ph, base in zip(g0 + g1, (0.0, 0.5, 0.0, 0.5)):
+        assert 0.0 <= ph < 1.0
+        assert min(abs(ph - base), 1 - abs(ph - base)) <= 0.05      # within the jitter, wrapped around the cycle
+    with pytest.raises(ValueError, match="phase_jitter must be in"):
+        OptimizeConfig(**TINY, phase_jitter=0.7)
+
+
+def test_jittered_run_re_evaluates_its_best(tmp_path):
+    """With phase_jitter the incumbent is evaluated again every generation: one extra candidate's episodes per
+    generation after the first, and the best's cost is the mean of its evaluations."""
+    seen = []
+    cfg = OptimizeConfig(**TINY, phase_jitter=0.1)
+    r = optimize(cfg, tmp_path / "run", on_generation=lambda st: seen.append((st.best_evaluations, st.best_cost)))
+    assert r.generation == 3 and r.episodes == 3 * 4 + 2           # 4 candidates x 1 start, + the best twice
+    assert all(n >= 1 for n, _ in seen) and seen[0][0] == 1
+    # every generation either keeps the best (one more evaluation) or replaces it (a fresh count of 1)
+    assert all(b == a + 1 or b == 1 for (a, _), (b, _) in zip(seen, seen[1:]))
+    prov = json.loads((tmp_path / "run" / "best.json").read_text())["provenance"]
+    assert prov["cost_evaluations"] == seen[-1][0] and 1 <= prov["best_generation"] <= 3
