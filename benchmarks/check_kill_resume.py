@@ -10,7 +10,8 @@ command succeeds (a re-run may itself be killed again with probability 1/2, at m
   ``model.zip`` at its total steps, the optimiser's ``best.json``;
 - ``see collect``: every shard equals the uninterrupted run's (bit for bit); ``see fit`` (PCA) and ``control
   optimize``: the result equals the uninterrupted run's; ``act train``: the learning curve of the killed
-  session (its Monitor episodes, per worker) is the start of the uninterrupted run's;
+  session (its Monitor episodes, per worker) is the start of the uninterrupted run's, and ``compare``'s merged
+  curve of the resumed run is the uninterrupted one's up to the first resume point and counts no step twice;
 - no hidden temporary (``.*tmp*`` / ``.*.old-*``) is left anywhere in the output.
 
 Prints one line per run and the totals.
@@ -36,6 +37,7 @@ from pathlib import Path
 import numpy as np
 
 MW = [sys.executable, "-m", "musclewalk.cli"]
+TRAIN_STEPS = 1024
 
 
 def _collect(out: Path) -> list[str]:
@@ -50,7 +52,7 @@ def _fit(out: Path, data: Path) -> list[str]:
 
 def _train(out: Path) -> list[str]:
     return ["act", "train", "--env", "musclewalk/Walk2D-v2", "--out", str(out), "--n-envs", "2", "--n-steps", "64",
-            "--batch-size", "64", "--n-epochs", "1", "--total-timesteps", "1024", "--checkpoint-freq", "256",
+            "--batch-size", "64", "--n-epochs", "1", "--total-timesteps", str(TRAIN_STEPS), "--checkpoint-freq", "256",
             "--keep-checkpoints", "10", "--no-progress-bar", "--max-episode-steps", "50"]
 
 
@@ -95,6 +97,22 @@ def _first_session(run: Path) -> dict[str, list[tuple[str, str]]]:
         if not f.name.startswith("resume"):
             out[f.name] = [tuple(line.split(",")[:2]) for line in f.read_text().splitlines()[2:]]
     return out
+
+
+def _merged_curve_ok(run: Path, ref: Path, total_steps: int) -> bool:
+    """``compare``'s learning curve (:func:`musclewalk.evaluation.compare.read_monitor`) of a killed and resumed
+    run: the uninterrupted run's episodes up to the first resume point, then steps that only grow and never pass
+    the run's total by more than one rollout's episodes (nothing counted twice)."""
+    from musclewalk.evaluation.compare import MONITOR_NAME, read_monitor
+
+    starts = [int(m.group(1)) for f in (run / "monitor").glob("*.monitor.csv")
+              if (m := MONITOR_NAME.match(f.name)) and m.group(1)]
+    steps, length, _ = read_monitor(run / "monitor")
+    _, ref_length, _ = read_monitor(ref / "monitor")
+    first = min(starts) if starts else total_steps
+    n = int(np.sum(steps <= first))
+    return (bool(np.all(np.diff(steps) > 0)) and np.array_equal(length[:n], ref_length[:n])
+            and (steps.size == 0 or steps[-1] <= total_steps))
 
 
 def _checkpoints(run: Path) -> list[int]:
@@ -163,6 +181,7 @@ def main() -> None:
             if name == "act train" and good:  # until the kill, the same episodes as the uninterrupted run
                 mine, theirs = _first_session(out), _first_session(ref)
                 good = all(rows == theirs.get(f, [])[:len(rows)] for f, rows in mine.items())
+                good = good and _merged_curve_ok(out, ref, TRAIN_STEPS)
             total += 1
             ok += int(good)
             print(f"{name} #{k}: killed at {delay:.1f} s, {reruns} re-run(s), exit {rc}, "

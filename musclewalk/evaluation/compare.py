@@ -21,6 +21,7 @@ import csv
 import io
 import json
 import os
+import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -70,26 +71,62 @@ class RunResult:
 
 
 # -- pure helpers --------------------------------------------------------------------------------------------
+#: A Monitor file of the trainer: ``<i>.monitor.csv`` (the first session) or ``resume<S>_<i>.monitor.csv`` (a
+#: session resumed from the checkpoint at step S; :func:`musclewalk.training.train.resume`).
+MONITOR_NAME = re.compile(r"^(?:resume(\d+)_)?(\d+)\.monitor\.csv$")
+
+
+def _monitor_rows(path: Path) -> list[tuple[float, float, float]]:
+    """``(absolute end time, length, reward)`` of each episode of one Monitor CSV (its header's ``t_start`` plus
+    the row's relative ``t``; a missing or unreadable header counts as 0, an unreadable row is skipped)."""
+    text = path.read_text().splitlines()
+    t_start = 0.0
+    if text and text[0].startswith("#"):
+        try:
+            t_start = float(json.loads(text[0][1:]).get("t_start", 0.0))
+        except (ValueError, AttributeError, TypeError):
+            t_start = 0.0
+    rows = []
+    for rec in csv.DictReader([ln for ln in text if ln and not ln.startswith("#")]):
+        try:
+            rows.append((t_start + float(rec["t"]), float(rec["l"]), float(rec["r"])))
+        except (KeyError, TypeError, ValueError):
+            continue
+    return rows
+
+
 def read_monitor(monitor_dir: str | os.PathLike[str]) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Episodes of every SB3 Monitor CSV in ``monitor_dir``, merged in wall-clock order.
+    """Episodes of a run's SB3 Monitor CSVs: the workers of each session merged in wall-clock order (each file's
+    ``t_start`` + ``t``), the sessions joined as the run's timeline.
+
+    A resumed session (``resume<S>_*.monitor.csv``) went on from the checkpoint at step S, so the episodes an
+    earlier session ran past step S (between that checkpoint and its kill) are dropped: they were run again,
+    and the curve counts them once, as an uninterrupted run would. A session's steps are counted from its
+    start (0, or S). Files of other names are ignored.
 
     Returns:
         ``(steps, length, reward)``, each ``(n_episodes,)``: cumulative environment steps at each episode's end
         (all workers together), episode length (steps) and episode reward. Empty arrays if there are none.
     """
-    rows: list[tuple[float, float, float]] = []
     d = Path(monitor_dir)
-    for path in sorted(d.glob("*.csv")) if d.is_dir() else []:
-        lines = [ln for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
-        for rec in csv.DictReader(lines):
-            try:
-                rows.append((float(rec["t"]), float(rec["l"]), float(rec["r"])))
-            except (KeyError, TypeError, ValueError):
-                continue
-    if not rows:
-        return np.empty(0), np.empty(0), np.empty(0)
-    arr = np.asarray(sorted(rows))
-    return np.cumsum(arr[:, 1]), arr[:, 1], arr[:, 2]
+    sessions: dict[int, list[tuple[float, float, float]]] = {}
+    for path in sorted(d.glob("*.monitor.csv")) if d.is_dir() else []:
+        m = MONITOR_NAME.match(path.name)
+        if m is not None:
+            sessions.setdefault(int(m.group(1) or 0), []).extend(_monitor_rows(path))
+    steps: list[float] = []
+    length: list[float] = []
+    reward: list[float] = []
+    for start in sorted(sessions):
+        keep = int(np.searchsorted(np.asarray(steps), start, side="right"))  # episodes ended by step S
+        del steps[keep:], length[keep:], reward[keep:]
+        rows = sorted(sessions[start])
+        ls = np.asarray([r[1] for r in rows])
+        steps.extend((start + np.cumsum(ls)).tolist())
+        length.extend(ls.tolist())
+        reward.extend(r[2] for r in rows)
+    as_array = lambda v: np.asarray(v, dtype=np.float64)  # noqa: E731
+    return as_array(steps), as_array(length), as_array(reward)
 
 
 def moving_average(x: FloatArray, window: int) -> FloatArray:

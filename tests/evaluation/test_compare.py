@@ -42,3 +42,23 @@ def test_read_monitor_merges_workers(tmp_path: Path) -> None:
     np.testing.assert_array_equal(reward, [1.0, 3.0, 2.0])
     np.testing.assert_allclose(moving_average(np.array([1.0, 2.0, 3.0, 4.0]), 2), [1.0, 1.5, 2.5, 3.5])
     assert read_monitor(tmp_path / "absent")[0].size == 0
+
+
+def test_read_monitor_joins_a_resumed_session_once(tmp_path: Path) -> None:
+    """A run killed after step 35 and resumed from its checkpoint at step 25: the killed session's episodes that
+    ended after step 25 were run again and count once; the resumed session's relative times (which restart at
+    0) do not put its episodes before the first session's; workers are merged by absolute time."""
+    d = tmp_path / "monitor"
+    d.mkdir()
+    # session 1 (t_start 1000 and 1001): worker 0 ends episodes at 1000.5 (10 steps) and 1003 (20); worker 1 at
+    # 1002 (15 steps): merged 10, 25, 45 cumulative steps; the last one (past the checkpoint at 25) is dropped
+    (d / "0.monitor.csv").write_text('#{"t_start": 1000}\nr,l,t\n1.0,10,0.5\n2.0,20,3.0\n')
+    (d / "1.monitor.csv").write_text('#{"t_start": 1001}\nr,l,t\n3.0,15,1.0\n')
+    # session 2, resumed at step 25 (t_start 5000): 8 and 12 steps -> 33, 45
+    (d / "resume25_0.monitor.csv").write_text('#{"t_start": 5000}\nr,l,t\n4.0,8,0.2\n')
+    (d / "resume25_1.monitor.csv").write_text('#{"t_start": 5000}\nr,l,t\n5.0,12,0.1\n')
+    (d / "notes.csv").write_text("r,l,t\n9,9,9\n")                          # not a Monitor file: ignored
+    steps, length, reward = read_monitor(d)
+    np.testing.assert_array_equal(steps, [10, 25, 37, 45])
+    np.testing.assert_array_equal(length, [10, 15, 12, 8])
+    np.testing.assert_array_equal(reward, [1.0, 3.0, 5.0, 4.0])
