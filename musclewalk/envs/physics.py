@@ -67,10 +67,22 @@ def instrument(spec: mujoco.MjSpec, bodies: tuple[str, ...] = BODIES) -> mujoco.
     """Add the sensors :class:`WalkPhysics` reads (in place; returns ``spec``): ``framelinvel`` of each observed
     body's frame origin, ``subtreelinvel`` of the pelvis (the whole-body centre-of-mass velocity), and per foot a
     ``contact`` sensor between the calcn subtree (calcn + toes) and the ground plane reporting the net force,
-    its torque and the force-weighted contact centroid (global frame; the force is the one on the ground)."""
+    its torque and the force-weighted contact centroid (global frame; the force is the one on the ground), and
+    per colliding sphere geom a ``contact`` sensor of its net force on the ground (:meth:`WalkPhysics.sphere_loads`).
+    Sensors do not change the dynamics."""
     ground = next((g.name for g in spec.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE), None)
     if ground is None:
         raise ValueError("the model has no ground plane (a geom of type plane) for the feet to stand on")
+    for g in spec.geoms:
+        if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and (g.contype or g.conaffinity):
+            if not g.name:
+                raise ValueError("every colliding sphere geom needs a name (its load sensor is named after it)")
+            s = spec.add_sensor(name=f"musclewalk_sphere_{g.name}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                                objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=g.name,
+                                reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=ground)
+            s.intprm[0] = _CONDATA_FORCE
+            s.intprm[1] = _REDUCE_NETFORCE
+            s.intprm[2] = 1
     for side in ("r", "l"):
         s = spec.add_sensor(name=f"musclewalk_grf_{side}", type=mujoco.mjtSensor.mjSENS_CONTACT,
                             objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=f"calcn_{side}",
@@ -125,7 +137,8 @@ class WalkPhysics:
         self._pelvis = int(m.body("pelvis").id)
         self._pelvis_ty_qadr = int(qadr[names.index("pelvis_ty")])
         self._spheres = np.array([g for g in contact_geoms(m) if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_SPHERE])
-        self._sphere_index = {int(g): k for k, g in enumerate(self._spheres)}  # geom id -> sphere_loads position
+        self._sphere_sensors = np.array([model.sensor(f"musclewalk_sphere_{model.geom(int(g)).name}").adr[0] + 1
+                                         for g in self._spheres], dtype=np.intp)  # y (up) of the force
         self.layout: ObservationLayout = walk_layout(self.muscles, self.coordinates, bodies)
         L = self.layout
         buf = self._buf = FlatView(self.data, self._ARRAYS)
@@ -294,22 +307,13 @@ class WalkPhysics:
         return tuple(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, int(g)) or f"geom{g}" for g in self._spheres)
 
     def sphere_loads(self) -> FloatArray:
-        """Normal contact force on each foot sphere (N, >= 0), shape ``(n_spheres,)`` in
-        :attr:`contact_spheres` order, summed over that sphere's contacts at the current state."""
-        m, d = self.model, self.data
-        out = np.zeros(len(self._spheres))
-        if d.ncon == 0:
-            return out
-        pos = self._sphere_index
-        f = np.zeros(6)
-        for i in range(d.ncon):
-            c = d.contact[i]
-            k = pos.get(int(c.geom1), pos.get(int(c.geom2)))
-            if k is None or c.efc_address < 0:
-                continue
-            mujoco.mj_contactForce(m, d, i, f)
-            out[k] += f[0]
-        return out
+        """Vertical ground reaction on each foot sphere (N, >= 0), shape ``(n_spheres,)`` in
+        :attr:`contact_spheres` order: the net force of that sphere's contacts in the last physics sub-step, as
+        the feet's ground reaction forces of the observation (per-sphere ``contact`` sensors, :func:`instrument`).
+
+        (Reading ``mj_contactForce`` here instead would be wrong: after a step ``data`` holds the next sub-step's
+        contacts, already numbered for constraint rows the solver has not filled yet.)"""
+        return np.clip(-self.data.sensordata[self._sphere_sensors], 0.0, None)
 
     def pelvis_height(self) -> float:
         """Height of the pelvis origin above the ground (m)."""

@@ -1,5 +1,7 @@
 """Read-outs of WalkPhysics against MuJoCo's own slow functions and conservation laws."""
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 import pytest
@@ -9,6 +11,8 @@ from musclewalk.envs.physics import WalkPhysics, euler_xyz, instrument
 from musclewalk.model.assets import model_path
 from musclewalk.model.fiber import fiber_state
 from musclewalk.model.kinematics import coordinate_values
+
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
@@ -224,6 +228,35 @@ def test_sphere_loads_sum_to_each_foots_ground_reaction(physics):
     physics.data.qpos[physics.model.jnt_qposadr[physics.model.joint("pelvis_ty").id]] += 0.5  # lifted: no contact
     mujoco.mj_forward(physics.model, physics.data)
     assert not physics.sphere_loads().any()
+
+
+def test_sphere_loads_match_the_feet_at_every_step_of_a_walk():
+    """Through heel strikes and toe-offs (contacts appearing and vanishing between sub-steps) each foot's
+    sphere loads still sum to its ground reaction: both are the last sub-step's solved forces. Reading
+    mj_contactForce after the step instead mixes the next sub-step's contact list with the last one's forces
+    (it gave 40 kN on a toe)."""
+    from musclewalk.control.params import ReflexParams
+    from musclewalk.control.reflex import ReflexController
+
+    c = ReflexController(ReflexParams.load(REPO / "assets" / "controllers" / "reflex_2d_1.25_v2.json"))
+    env = c.make_env(200)
+    obs, _ = env.reset(seed=0, options={"phase": 0.3})
+    c.reset(env)
+    ph = env.unwrapped.physics
+    names, L = ph.contact_spheres, ph.layout
+    counts = []
+    for _ in range(200):
+        obs, _, term, trunc, _ = env.step(c.act(obs))
+        loads = ph.sphere_loads()
+        counts.append(int((loads > 0).sum()))
+        for side in "rl":
+            foot = sum(v for n, v in zip(names, loads) if n.startswith(f"{side}_"))
+            assert foot == pytest.approx(float(obs[L.index(f"foot_{side}_force", "y")]), rel=1e-6, abs=1e-6)
+        assert loads.max() < 5000.0
+        if term or trunc:
+            break
+    assert len(set(counts)) >= 3  # the loaded spheres did change during the walk
+    env.close()
 
 
 def test_torsional_friction_resists_a_twist_on_one_sphere():
