@@ -1,0 +1,105 @@
+"""musclewalk's foot contact during walking against OpenSim's Hunt-Crossley law at the same depths (issue 11).
+
+Rolls out shipped reflex walkers (default: the 2-D and 3-D demo walkers, 10 s each from reference phase 0)
+and, after every control step, reads each loaded foot sphere's contact: depth below the ground (m), the rate
+it moves in (m/s, from the sphere's vertical velocity) and MuJoCo's normal force (N), all of one consistent
+state (``mj_forward`` of a scratch copy of the data: after a step, ``data`` holds the next sub-step's
+contacts before the solver has filled their forces). For the same samples it
+computes OpenSim's force (:func:`musclewalk.model.contact_law.hunt_crossley_normal_force`, the .osim's
+stiffness 5e5 and dissipation 1; checked against OpenSim itself by the tests). Prints, per depth band of 2 mm
+over 0-10 mm: samples, median MuJoCo force, median Hunt-Crossley force and their ratio; then the deepest
+penetration, the largest sphere and foot forces, and how deep the Hunt-Crossley law would let that foot force
+push the foot (a heel and two toes sharing it as they did).
+
+    python benchmarks/check_contact_law.py [--params FILE ...] [--seconds 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import mujoco
+import numpy as np
+
+from musclewalk.control.params import ReflexParams
+from musclewalk.control.reflex import ReflexController
+from musclewalk.model.contact_law import hunt_crossley_normal_force
+
+WALKERS = ("assets/controllers/reflex_2d_1.25_v2_footflat.json", "assets/controllers/reflex_3d_1.25_v3_draft.json")
+BANDS_MM = (0.0, 2.0, 4.0, 6.0, 8.0, 10.0)
+
+
+def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], float]:
+    """``(n, 5)`` rows of (sphere index, radius m, depth m, rate m/s, MuJoCo normal force N), the sphere names,
+    and the largest total force on one foot (N)."""
+    c = ReflexController(ReflexParams.load(params_file))
+    env = c.make_env(int(round(seconds / 0.01)))
+    env.reset(seed=0, options={"phase": 0.0})
+    c.reset(env)
+    u = env.unwrapped
+    ph = u.physics
+    m, d = ph.model, ph.data
+    geoms = [int(g) for g in ph._spheres]
+    names = list(ph.contact_spheres)
+    index = {g: k for k, g in enumerate(geoms)}
+    rows, foot_peak = [], 0.0
+    obs, _ = env.reset(seed=0, options={"phase": 0.0})
+    c.reset(env)
+    vel, f = np.zeros(6), np.zeros(6)
+    s = mujoco.MjData(m)
+    for _ in range(int(round(seconds / 0.01))):
+        obs, _, term, trunc, _ = env.step(c.act(obs))
+        loads = ph.sphere_loads()
+        for side in ("r", "l"):
+            foot_peak = max(foot_peak, float(sum(v for n, v in zip(names, loads) if n.startswith(side + "_"))))
+        mujoco.mj_copyData(s, m, d)
+        mujoco.mj_forward(m, s)
+        for i in range(s.ncon):
+            con = s.contact[i]
+            g = index.get(int(con.geom1), index.get(int(con.geom2)))
+            if g is None or con.efc_address < 0 or con.dist >= 0:
+                continue
+            mujoco.mj_contactForce(m, s, i, f)
+            mujoco.mj_objectVelocity(m, s, mujoco.mjtObj.mjOBJ_GEOM, geoms[g], vel, 0)
+            rows.append((g, float(m.geom_size[geoms[g], 0]), -float(con.dist), -float(vel[4]), float(f[0])))
+        if term or trunc:
+            break
+    env.close()
+    return np.asarray(rows), names, foot_peak
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--params", nargs="+", default=list(WALKERS))
+    ap.add_argument("--seconds", type=float, default=10.0)
+    a = ap.parse_args()
+    for path in a.params:
+        rows, names, foot_peak = samples(path, a.seconds)
+        hc = np.array([float(hunt_crossley_normal_force(r, dep, rate)) for _, r, dep, rate, _ in rows])
+        print(f"\n{path}: {len(rows)} sphere-contact samples over {a.seconds:g} s")
+        print("depth band (mm) | samples | MuJoCo force, median (N) | Hunt-Crossley at the same samples (N) | ratio")
+        depth_mm = rows[:, 2] * 1e3
+        for lo, hi in zip(BANDS_MM, BANDS_MM[1:]):
+            sel = (depth_mm >= lo) & (depth_mm < hi)
+            if not sel.any():
+                print(f"{lo:.0f}-{hi:.0f} | 0 | | |")
+                continue
+            mj, h = float(np.median(rows[sel, 4])), float(np.median(hc[sel]))
+            print(f"{lo:.0f}-{hi:.0f} | {int(sel.sum())} | {mj:.0f} | {h:.1f} | {mj / max(h, 1e-9):.0f}x")
+        heel = np.array([n.endswith("heel") for n in names])
+        share = {k: float(np.max(rows[rows[:, 0] == k, 4])) if np.any(rows[:, 0] == k) else 0.0
+                 for k in range(len(names))}
+        print(f"deepest penetration {depth_mm.max():.1f} mm (95th percentile {np.percentile(depth_mm, 95):.1f} mm); "
+              f"largest sphere force {rows[:, 4].max():.0f} N; largest foot force {foot_peak:.0f} N")
+        # the static depth at which a heel and two toes carry the peak foot force, split as heel : toes ~ 1 : 1
+        from musclewalk.model.contact_law import depth_for_force
+
+        r_heel = float(rows[rows[:, 0] == int(np.argmax(heel)), 1][0]) if np.any(rows[:, 0] == int(np.argmax(heel))) \
+            else 0.05
+        dep = float(np.max([depth_for_force(r_heel, foot_peak / 2), depth_for_force(0.025, foot_peak / 4)]))
+        print(f"Hunt-Crossley depth for that foot force (heel half, each toe a quarter): {1e3 * dep:.0f} mm; "
+              f"largest single-sphere force seen: {max(share.values()):.0f} N")
+
+
+if __name__ == "__main__":
+    main()
