@@ -272,6 +272,150 @@ def _column_label(columns: Sequence[str], j: int) -> str:
     return f"#{j + 1} (beyond the last column{last})"
 
 
+@dataclass(frozen=True)
+class _Header:
+    """The header of a storage file: its fields (and their 1-based lines), comments, and the 0-based index of the
+    ``endheader`` line."""
+
+    name: str
+    fields: dict[str, str]
+    lines: dict[str, int]
+    comments: tuple[str, ...]
+    end: int
+
+
+def _decode(p: Path, content: bytes) -> list[str]:
+    try:
+        return content.decode("utf-8-sig").splitlines()
+    except UnicodeDecodeError as exc:
+        raise MotionFileError(p, content[: exc.start].count(b"\n") + 1, None,
+                              f"not a text file (expected UTF-8 OpenSim storage text): byte {exc.start} is "
+                              f"{content[exc.start:exc.start + 1]!r}") from None
+
+
+def _read_header(p: Path, lines: Sequence[str]) -> _Header:
+    """The name line, then ``key=value`` fields and comment lines up to ``endheader``."""
+    if not lines:
+        raise MotionFileError(p, 1, None, "empty file (expected a name line, a header and 'endheader')")
+    fields: dict[str, str] = {}
+    at: dict[str, int] = {}
+    comments: list[str] = []
+    for i in range(1, len(lines)):
+        text = lines[i].strip()
+        if text.lower() == "endheader":
+            return _Header(lines[0].strip(), fields, at, tuple(comments), i)
+        if not text:
+            continue
+        if "=" not in text:
+            comments.append(text)
+            continue
+        key, value = (s.strip() for s in text.split("=", 1))
+        if not key:
+            raise MotionFileError(p, i + 1, None, f"header line {text!r} has no key")
+        if key in fields:
+            raise MotionFileError(p, i + 1, None, f"duplicate header field {key!r}")
+        fields[key], at[key] = value, i + 1
+    raise MotionFileError(p, len(lines), None, "no 'endheader' line: the header never ends")
+
+
+def _header_int(p: Path, h: _Header, key: str) -> int:
+    if key not in h.fields:
+        raise MotionFileError(p, h.end + 1, None, f"header field {key!r} is missing (expected before 'endheader')")
+    try:
+        value = int(h.fields[key])
+    except ValueError:
+        raise MotionFileError(p, h.lines[key], None,
+                              f"header field {key}={h.fields[key]!r} is not an integer") from None
+    if value < 0:
+        raise MotionFileError(p, h.lines[key], None, f"header field {key}={value} is negative")
+    return value
+
+
+def _in_degrees(p: Path, h: _Header) -> bool:
+    if "inDegrees" not in h.fields:
+        return False
+    flag = _parse_bool(h.fields["inDegrees"])
+    if flag is None:
+        raise MotionFileError(p, h.lines["inDegrees"], None, f"inDegrees={h.fields['inDegrees']!r} is not yes/no")
+    return flag
+
+
+def _read_columns(p: Path, lines: Sequence[str], h: _Header, n_columns: int, known: Collection[str] | None,
+                  required: Collection[str]) -> tuple[list[str], int]:
+    """The column names (the first non-blank line after ``endheader``), checked, and that line's 0-based index."""
+    i = h.end + 1
+    while i < len(lines) and not lines[i].strip():
+        i += 1
+    if i >= len(lines):
+        raise MotionFileError(p, len(lines), None, "no column-name line after 'endheader'")
+    line = i + 1
+    raw = lines[i].strip()
+    columns = [c.strip() for c in raw.split("\t")] if "\t" in raw else raw.split()
+    for j, c in enumerate(columns):
+        if not c:
+            raise MotionFileError(p, line, f"#{j + 1}", "empty column name")
+    if columns[0] != "time":
+        raise MotionFileError(p, line, _column_label(columns, 0),
+                              f"the first column must be 'time', not {columns[0]!r}")
+    seen: dict[str, int] = {}
+    for j, c in enumerate(columns):
+        if c in seen:
+            raise MotionFileError(p, line, _column_label(columns, j), f"duplicate column (also column #{seen[c] + 1})")
+        seen[c] = j
+        if known is not None and j > 0 and c not in known:
+            raise MotionFileError(p, line, _column_label(columns, j), "unknown column")
+    for c in required:
+        if c not in seen:
+            raise MotionFileError(p, line, repr(c), "required column is missing")
+    if len(columns) != n_columns:
+        raise MotionFileError(p, line, _column_label(columns, min(len(columns), n_columns)),
+                              f"nColumns={n_columns} (line {h.lines['nColumns']}) but {len(columns)} columns are "
+                              "named")
+    return columns, i
+
+
+def _parse_row(p: Path, line: int, tokens: Sequence[str], columns: Sequence[str], out: NDArray[np.float64],
+               allow_nonfinite: bool) -> None:
+    """One data row's values into ``out`` (shape ``(n_columns,)``)."""
+    if len(tokens) != len(columns):
+        raise MotionFileError(p, line, _column_label(columns, min(len(tokens), len(columns))),
+                              f"ragged row: {len(tokens)} values, expected {len(columns)}")
+    for j, tok in enumerate(tokens):
+        try:
+            v = float(tok)
+        except ValueError:
+            raise MotionFileError(p, line, _column_label(columns, j), f"non-numeric value {tok!r}") from None
+        if not allow_nonfinite and not math.isfinite(v):
+            raise MotionFileError(p, line, _column_label(columns, j), f"non-finite value {tok!r}")
+        out[j] = v
+
+
+def _read_data(p: Path, lines: Sequence[str], first: int, columns: Sequence[str], n_rows: int,
+               allow_nonfinite: bool) -> NDArray[np.float64]:
+    """The ``(n_rows, n_columns)`` data from line index ``first`` on (blank lines skipped), time strictly
+    increasing."""
+    data = np.empty((n_rows, len(columns)), dtype=np.float64)
+    row = 0
+    last_line = first
+    for k in range(first, len(lines)):
+        tokens = lines[k].split()
+        if not tokens:
+            continue
+        line = k + 1
+        if row >= n_rows:
+            raise MotionFileError(p, line, _column_label(columns, 0), f"more data rows than nRows={n_rows}")
+        _parse_row(p, line, tokens, columns, data[row], allow_nonfinite)
+        if row > 0 and not data[row, 0] > data[row - 1, 0]:
+            raise MotionFileError(p, line, _column_label(columns, 0), f"time {float(data[row, 0])!r} is not after "
+                                  f"the previous row's {float(data[row - 1, 0])!r}")
+        row += 1
+        last_line = line
+    if row != n_rows:
+        raise MotionFileError(p, last_line, _column_label(columns, 0),
+                              f"nRows={n_rows} but the file has {row} data rows")
+    return data
+
+
 def read_mot(
     path: str | os.PathLike[str],
     *,
@@ -305,131 +449,14 @@ def read_mot(
         raise ValueError(f"{p} is a folder, not an OpenSim .mot / .sto motion file")
     if not p.is_file():
         raise FileNotFoundError(f"motion file {p} does not exist")
-    def err(line: int, column: str | None, reason: str) -> MotionFileError:
-        return MotionFileError(p, line, column, reason)
-
-    content = p.read_bytes()
-    try:
-        lines = content.decode("utf-8-sig").splitlines()
-    except UnicodeDecodeError as exc:
-        raise err(content[: exc.start].count(b"\n") + 1, None, f"not a text file (expected UTF-8 OpenSim "
-                  f"storage text): byte {exc.start} is {content[exc.start:exc.start + 1]!r}") from None
-
-    if not lines:
-        raise err(1, None, "empty file (expected a name line, a header and 'endheader')")
-    name = lines[0].strip()
-    header: dict[str, str] = {}
-    header_lines: dict[str, int] = {}
-    comments: list[str] = []
-    end = None
-    for i in range(1, len(lines)):
-        text = lines[i].strip()
-        if text.lower() == "endheader":
-            end = i
-            break
-        if not text:
-            continue
-        if "=" in text:
-            key, value = (s.strip() for s in text.split("=", 1))
-            if not key:
-                raise err(i + 1, None, f"header line {text!r} has no key")
-            if key in header:
-                raise err(i + 1, None, f"duplicate header field {key!r}")
-            header[key] = value
-            header_lines[key] = i + 1
-        else:
-            comments.append(text)
-    if end is None:
-        raise err(len(lines), None, "no 'endheader' line: the header never ends")
-
-    def header_int(key: str) -> int:
-        if key not in header:
-            raise err(end + 1, None, f"header field {key!r} is missing (expected before 'endheader')")
-        try:
-            value = int(header[key])
-        except ValueError:
-            reason = f"header field {key}={header[key]!r} is not an integer"
-            raise err(header_lines[key], None, reason) from None
-        if value < 0:
-            raise err(header_lines[key], None, f"header field {key}={value} is negative")
-        return value
-
-    n_rows = header_int("nRows")
-    n_columns = header_int("nColumns")
-    in_degrees = False
-    if "inDegrees" in header:
-        flag = _parse_bool(header["inDegrees"])
-        if flag is None:
-            raise err(header_lines["inDegrees"], None, f"inDegrees={header['inDegrees']!r} is not yes/no")
-        in_degrees = flag
-
-    # Column-name line: the first non-blank line after endheader.
-    i = end + 1
-    while i < len(lines) and not lines[i].strip():
-        i += 1
-    if i >= len(lines):
-        raise err(len(lines), None, "no column-name line after 'endheader'")
-    names_line = i + 1
-    raw = lines[i].strip()
-    columns = [c.strip() for c in raw.split("\t")] if "\t" in raw else raw.split()
-    for j, c in enumerate(columns):
-        if not c:
-            raise err(names_line, f"#{j + 1}", "empty column name")
-    if columns[0] != "time":
-        raise err(names_line, _column_label(columns, 0),
-                  f"the first column must be 'time', not {columns[0]!r}")
-    seen: dict[str, int] = {}
-    for j, c in enumerate(columns):
-        if c in seen:
-            raise err(names_line, _column_label(columns, j), f"duplicate column (also column #{seen[c] + 1})")
-        seen[c] = j
-        if known_columns is not None and j > 0 and c not in known_columns:
-            raise err(names_line, _column_label(columns, j), "unknown column")
-    for c in required_columns:
-        if c not in seen:
-            raise err(names_line, repr(c), "required column is missing")
-    if len(columns) != n_columns:
-        j = min(len(columns), n_columns)
-        raise err(
-            names_line,
-            _column_label(columns, j),
-            f"nColumns={n_columns} (line {header_lines['nColumns']}) but {len(columns)} columns are named",
-        )
-
-    data = np.empty((n_rows, n_columns), dtype=np.float64)
-    row = 0
-    last_line = names_line
-    for k in range(i + 1, len(lines)):
-        tokens = lines[k].split()
-        if not tokens:
-            continue
-        line_no = k + 1
-        if row >= n_rows:
-            raise err(line_no, _column_label(columns, 0), f"more data rows than nRows={n_rows}")
-        if len(tokens) != n_columns:
-            j = min(len(tokens), n_columns)
-            reason = f"ragged row: {len(tokens)} values, expected {n_columns}"
-            raise err(line_no, _column_label(columns, j), reason)
-        for j, tok in enumerate(tokens):
-            try:
-                v = float(tok)
-            except ValueError:
-                raise err(line_no, _column_label(columns, j), f"non-numeric value {tok!r}") from None
-            if not allow_nonfinite and not math.isfinite(v):
-                raise err(line_no, _column_label(columns, j), f"non-finite value {tok!r}")
-            data[row, j] = v
-        if row > 0 and not data[row, 0] > data[row - 1, 0]:
-            raise err(
-                line_no, _column_label(columns, 0),
-                f"time {float(data[row, 0])!r} is not after the previous row's {float(data[row - 1, 0])!r}",
-            )
-        row += 1
-        last_line = line_no
-    if row != n_rows:
-        raise err(last_line, _column_label(columns, 0), f"nRows={n_rows} but the file has {row} data rows")
-
-    extra = {k: v for k, v in header.items() if k not in _STRUCTURAL_KEYS}
-    return MotionTable(name, tuple(columns), data, in_degrees, extra, tuple(comments))
+    lines = _decode(p, p.read_bytes())
+    h = _read_header(p, lines)
+    n_rows, n_columns = _header_int(p, h, "nRows"), _header_int(p, h, "nColumns")
+    in_degrees = _in_degrees(p, h)
+    columns, names_at = _read_columns(p, lines, h, n_columns, known_columns, required_columns)
+    data = _read_data(p, lines, names_at + 1, columns, n_rows, allow_nonfinite)
+    extra = {k: v for k, v in h.fields.items() if k not in _STRUCTURAL_KEYS}
+    return MotionTable(h.name, tuple(columns), data, in_degrees, extra, h.comments)
 
 
 #: The largest magnitude (rad) a rotational coordinate of a motion in radians may reach before its values are taken
