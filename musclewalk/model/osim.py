@@ -529,15 +529,8 @@ def _hunt_crossley(ctx: _Ctx, el: etree._Element, geoms: set[str]) -> HuntCrossl
     )
 
 
-def read_osim(path: str | Path) -> OsimModel:
-    """Parse an .osim file (OpenSim 3.x layout: joints inside bodies) into an :class:`OsimModel`.
-
-    Raises:
-        OsimError: on malformed XML, a missing required element, a dangling reference, or an element
-            this reader does not support; the message names file, element, name and line.
-    """
-    path = Path(path)
-    ctx = _Ctx(str(path))
+def _parse_document(path: Path, ctx: _Ctx) -> etree._Element:
+    """The ``<Model>`` element of an OpenSim 3.x document."""
     parser = etree.XMLParser(remove_comments=True, resolve_entities=False, no_network=True)
     try:
         data = path.read_bytes()
@@ -559,9 +552,11 @@ def read_osim(path: str | Path) -> OsimModel:
     if model.find("JointSet") is not None or not (version.isdigit() and 30000 <= int(version) < 40000):
         raise ctx.error(root, f"only the OpenSim 3.x layout (Version 30000-39999) is supported, got "
                               f"Version={version!r}")
-    gravity = ctx.vec3(model, "gravity", (0.0, -9.80665, 0.0))
-    credits = model.findtext("credits") or ""
+    return model
 
+
+def _read_bodies(ctx: _Ctx, model: etree._Element) -> tuple[list[Body], list[Joint], set[str]]:
+    """The bodies, each one's joint to its parent (tree order) and the body names (``ground`` included)."""
     bodies: list[Body] = []
     joints: list[Joint] = []
     known = {"ground"}
@@ -586,11 +581,11 @@ def read_osim(path: str | Path) -> OsimModel:
             raise ctx.error(bel, f"body needs exactly one joint to its parent, found {len(jels)}")
         joints.append(_joint(ctx, jels[0], name, known))
         known.add(name)
+    return bodies, joints, known
 
-    coord_map = {c.name: c for j in joints for c in j.coordinates}
-    if len(coord_map) != sum(len(j.coordinates) for j in joints):
-        raise ctx.error(model, "duplicate coordinate names")
 
+def _read_contact_geometry(ctx: _Ctx, model: etree._Element,
+                           known: set[str]) -> list[ContactSphere | ContactHalfSpace]:
     geoms: list[ContactSphere | ContactHalfSpace] = []
     for gel in _elements(model.find("ContactGeometrySet")):
         body = ctx.text(gel, "body_name")
@@ -607,8 +602,13 @@ def read_osim(path: str | Path) -> OsimModel:
             geoms.append(ContactHalfSpace(gel.get("name", ""), body, loc, ori))
         else:
             raise ctx.error(gel, "unsupported contact geometry (supported: ContactSphere, ContactHalfSpace)")
-    geom_names = {g.name for g in geoms}
+    return geoms
 
+
+def _read_forces(ctx: _Ctx, model: etree._Element, known: set[str], coord_map: dict[str, Coordinate],
+                 geom_names: set[str]
+                 ) -> tuple[list[Muscle], list[HuntCrossleyForce], list[CoordinateLimitForce], dict[str, list[str]]]:
+    """The enabled forces by kind, and the muscles of an approximated class (``{class: [name (line), ...]}``)."""
     muscles: list[Muscle] = []
     contact_forces: list[HuntCrossleyForce] = []
     clfs: list[CoordinateLimitForce] = []
@@ -630,6 +630,27 @@ def read_osim(path: str | Path) -> OsimModel:
     names = [m.name for m in muscles]
     if len(set(names)) != len(names):
         raise ctx.error(model, "duplicate muscle names")
+    return muscles, contact_forces, clfs, approximated
+
+
+def read_osim(path: str | Path) -> OsimModel:
+    """Parse an .osim file (OpenSim 3.x layout: joints inside bodies) into an :class:`OsimModel`.
+
+    Raises:
+        OsimError: on malformed XML, a missing required element, a dangling reference, or an element
+            this reader does not support; the message names file, element, name and line.
+    """
+    path = Path(path)
+    ctx = _Ctx(str(path))
+    model = _parse_document(path, ctx)
+    gravity = ctx.vec3(model, "gravity", (0.0, -9.80665, 0.0))
+    credits = model.findtext("credits") or ""
+    bodies, joints, known = _read_bodies(ctx, model)
+    coord_map = {c.name: c for j in joints for c in j.coordinates}
+    if len(coord_map) != sum(len(j.coordinates) for j in joints):
+        raise ctx.error(model, "duplicate coordinate names")
+    geoms = _read_contact_geometry(ctx, model, known)
+    muscles, contact_forces, clfs, approximated = _read_forces(ctx, model, known, coord_map, {g.name for g in geoms})
     for cls, which in approximated.items():
         warnings.warn(f"{path}: musclewalk does not model the {cls} class; muscle(s) {', '.join(which)} are built as "
                       f"{BUILT_MUSCLE}s ({APPROXIMATED_MUSCLES[cls]})", OsimWarning, stacklevel=2)
