@@ -38,7 +38,7 @@ How a :class:`ReferenceMotion` is built from a recording (:meth:`ReferenceMotion
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -211,6 +211,80 @@ def _readonly(a: ArrayLike, shape: tuple[int, ...] | None = None, what: str = "a
     return arr
 
 
+def _mirrored_steps(strikes: dict[str, FloatArray], advance: Callable[[float, float], float]) -> list[GaitCycle]:
+    """One step each: a strike of one foot, then the other's (0.25..1.0 s later), mirrored into a full cycle."""
+    out: list[GaitCycle] = []
+    pairs: tuple[tuple[Literal["r", "l"], Literal["r", "l"]], ...] = (("r", "l"), ("l", "r"))
+    for side, other in pairs:
+        for a in strikes[side]:
+            later = strikes[other][strikes[other] > a]
+            if later.size and 0.25 <= later[0] - a <= 1.0:
+                b = float(later[0])
+                out.append(GaitCycle(side, float(a), float(a + 2 * (b - a)), 2 * advance(a, b), from_step=True))
+    return out
+
+
+def _candidate_cycles(table: MotionTable, t: FloatArray, q: FloatArray, names: tuple[str, ...], *, knee_sign: float,
+                      sides: Sequence[Literal["r", "l"]], threshold: float, window: float, one_step: bool,
+                      mirror_left: bool, advance: Callable[[float, float], float]) -> list[GaitCycle]:
+    """Every heel-strike-to-heel-strike cycle of ``sides`` (from the knee's flexion peaks), or, with
+    ``one_step`` and none found, the mirrored single steps (:func:`_mirrored_steps`)."""
+    candidates: list[GaitCycle] = []
+    strikes: dict[str, FloatArray] = {}
+    for side in ("r", "l") if one_step and mirror_left else sides:
+        knee = f"knee_angle_{side}"
+        if knee not in names:
+            raise ValueError(f"{table.name!r} has no {knee!r} column for gait-event detection")
+        events = detect_heel_strikes(t, knee_sign * q[:, names.index(knee)], peak_threshold=threshold,
+                                     window=window)
+        strikes[side] = events
+        if side in sides:
+            candidates.extend(GaitCycle(side, float(a), float(b), advance(a, b))
+                              for a, b in zip(events[:-1], events[1:], strict=True))
+    if not candidates and one_step and mirror_left:
+        candidates = _mirrored_steps(strikes, advance)
+    if not candidates:
+        raise ValueError(
+            f"no complete gait cycle in {table.name!r} ({t[0]:.2f}-{t[-1]:.2f} s): "
+            "need two heel-strike events of the same foot"
+            + (" (or, for one mirrored step, a strike of each foot)" if one_step and mirror_left else "")
+        )
+    return candidates
+
+
+def _cycle_samples(c: GaitCycle, spline: CubicSpline, names: tuple[str, ...], n_phase: int, j_tx: int | None,
+                   centered: Sequence[int]) -> FloatArray:
+    """One cycle resampled at ``n_phase + 1`` phases, right-side convention, drift spread linearly, ``pelvis_tx``
+    as the residual from the steady advance; returns the first ``n_phase`` samples ``(n_phase, n_coords)``."""
+    grid = np.arange(n_phase + 1) / n_phase
+    if c.from_step:  # the step, then its mirror advanced by the step length
+        half = n_phase // 2
+        step = spline(c.start + np.arange(half + 1) / half * (c.duration / 2))
+        # spread the step's own asymmetry linearly over it, so that it ends where its mirror starts
+        # (continuous at mid-cycle, periodic at the wrap); not the progression
+        gap = mirror_coordinates(names, step[0]) - step[-1]
+        if j_tx is not None:
+            gap[j_tx] = 0.0
+        step = step + np.outer(np.arange(half + 1) / half, gap)
+        second = mirror_coordinates(names, step[1:])
+        if j_tx is not None:
+            second[:, j_tx] += step[-1, j_tx] - step[0, j_tx]
+        y = np.concatenate([step, second])
+    else:
+        y = spline(c.start + grid * c.duration)
+    if c.side == "l":
+        y = mirror_coordinates(names, y)
+    drift = y[-1] - y[0]
+    if j_tx is not None:
+        y[:, j_tx] -= y[0, j_tx]
+        drift[j_tx] = 0.0
+        y[:, j_tx] -= c.stride_length * grid  # residual, 0 at both ends
+    y -= np.outer(grid - 0.5, drift)
+    if centered:
+        y[:, centered] -= y[:-1, centered].mean(axis=0)
+    return np.asarray(y[:-1])
+
+
 def _trial_cycles(table: MotionTable, *, knee_flexion_positive: bool, mirror_left: bool, center_heading: bool,
                   n_phase: int, peak_threshold_deg: float, window: float, one_step: bool
                   ) -> tuple[tuple[str, ...], FloatArray, FloatArray, FloatArray, float, tuple[GaitCycle, ...],
@@ -224,12 +298,7 @@ def _trial_cycles(table: MotionTable, *, knee_flexion_positive: bool, mirror_lef
     q = np.array(rad.data[:, 1:])
     qd = np.gradient(q, t, axis=0, edge_order=2)
     sample_rate = 1.0 / float(np.median(np.diff(t)))
-    knee_sign = 1.0 if knee_flexion_positive else -1.0
-    sides: list[Literal["r", "l"]] = ["r", "l"] if mirror_left else ["r"]
-    threshold = float(np.deg2rad(peak_threshold_deg))
-
     spline = CubicSpline(t, q, axis=0)
-    grid = np.arange(n_phase + 1) / n_phase
     j_tx = names.index(_PROGRESSION) if _PROGRESSION in names else None
     centered = [names.index(c) for c in _CENTERED if c in names] if center_heading else []
 
@@ -239,67 +308,14 @@ def _trial_cycles(table: MotionTable, *, knee_flexion_positive: bool, mirror_lef
         x = spline(np.array([a, b]))[:, j_tx]
         return float(x[1] - x[0])
 
-    candidates: list[GaitCycle] = []
-    strikes: dict[str, FloatArray] = {}
-    for side in ["r", "l"] if one_step and mirror_left else sides:
-        knee = f"knee_angle_{side}"
-        if knee not in names:
-            raise ValueError(f"{table.name!r} has no {knee!r} column for gait-event detection")
-        events = detect_heel_strikes(t, knee_sign * q[:, names.index(knee)], peak_threshold=threshold,
-                                     window=window)
-        strikes[side] = events
-        if side not in sides:
-            continue
-        for a, b in zip(events[:-1], events[1:], strict=True):
-            candidates.append(GaitCycle(side, float(a), float(b), advance(a, b)))
-    if not candidates and one_step and mirror_left:
-        # one step: a strike of one foot, then the other's (0.25..1.0 s later), mirrored into a full cycle
-        pairs: tuple[tuple[Literal["r", "l"], Literal["r", "l"]], ...] = (("r", "l"), ("l", "r"))
-        for side, other in pairs:
-            for a in strikes[side]:
-                later = strikes[other][strikes[other] > a]
-                if later.size and 0.25 <= later[0] - a <= 1.0:
-                    b = float(later[0])
-                    candidates.append(GaitCycle(side, float(a), float(a + 2 * (b - a)), 2 * advance(a, b),
-                                                from_step=True))
-    if not candidates:
-        raise ValueError(
-            f"no complete gait cycle in {table.name!r} ({t[0]:.2f}-{t[-1]:.2f} s): "
-            "need two heel-strike events of the same foot"
-            + (" (or, for one mirrored step, a strike of each foot)" if one_step and mirror_left else "")
-        )
+    sides: list[Literal["r", "l"]] = ["r", "l"] if mirror_left else ["r"]
+    candidates = _candidate_cycles(table, t, q, names, knee_sign=1.0 if knee_flexion_positive else -1.0, sides=sides,
+                                   threshold=float(np.deg2rad(peak_threshold_deg)), window=window, one_step=one_step,
+                                   mirror_left=mirror_left, advance=advance)
     median = float(np.median([c.duration for c in candidates]))
     cycles = tuple(sorted((c for c in candidates if abs(c.duration - median) <= 0.25 * median),
                           key=lambda c: c.start))
-
-    samples = []
-    half = n_phase // 2
-    for c in cycles:
-        if c.from_step:  # the step, then its mirror advanced by the step length
-            step = spline(c.start + np.arange(half + 1) / half * (c.duration / 2))
-            # spread the step's own asymmetry linearly over it, so that it ends where its mirror starts
-            # (continuous at mid-cycle, periodic at the wrap); not the progression
-            gap = mirror_coordinates(names, step[0]) - step[-1]
-            if j_tx is not None:
-                gap[j_tx] = 0.0
-            step = step + np.outer(np.arange(half + 1) / half, gap)
-            second = mirror_coordinates(names, step[1:])
-            if j_tx is not None:
-                second[:, j_tx] += step[-1, j_tx] - step[0, j_tx]
-            y = np.concatenate([step, second])
-        else:
-            y = spline(c.start + grid * c.duration)
-        if c.side == "l":
-            y = mirror_coordinates(names, y)
-        drift = y[-1] - y[0]
-        if j_tx is not None:
-            y[:, j_tx] -= y[0, j_tx]
-            drift[j_tx] = 0.0
-            y[:, j_tx] -= c.stride_length * grid  # residual, 0 at both ends
-        y -= np.outer(grid - 0.5, drift)
-        if centered:
-            y[:, centered] -= y[:-1, centered].mean(axis=0)
-        samples.append(y[:-1])
+    samples = [_cycle_samples(c, spline, names, n_phase, j_tx, centered) for c in cycles]
     return names, t, q, qd, sample_rate, cycles, samples, j_tx
 
 

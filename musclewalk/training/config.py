@@ -151,12 +151,24 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         _check_types(self)
+        self._check_choices()
+        self._check_counts()
+        self._check_coefficients()
+        self._check_combinations()
+
+    def _check_choices(self) -> None:
         choices = {"preset": tuple(PRESETS), "action_transform": ACTION_TRANSFORMS,
                    "obs_normalization": OBS_NORMALIZATIONS, "vec_env": VEC_ENVS, "reward": REWARDS,
                    "activation_fn": ACTIVATIONS}
         for name, allowed in choices.items():
             if getattr(self, name) not in allowed:
                 raise ValueError(f"TrainConfig.{name} must be one of {list(allowed)}, got {getattr(self, name)!r}")
+        if self.demonstrations is not None:
+            from musclewalk.training.demonstrations import split_demonstrator
+
+            split_demonstrator(self.demonstrations)  # the form only: the file is checked when the run starts
+
+    def _check_counts(self) -> None:
         for name in ("max_episode_steps", "n_envs", "total_timesteps", "n_steps", "batch_size", "n_epochs",
                      "checkpoint_freq", "keep_checkpoints", "demo_episodes", "bc_epochs", "dagger_epochs"):
             if getattr(self, name) < 1:
@@ -166,26 +178,26 @@ class TrainConfig:
                              f"{self.dagger_rounds}, {self.critic_warmup_steps}")
         if self.torch_threads < 0:
             raise ValueError(f"TrainConfig.torch_threads must be >= 0, got {self.torch_threads}")
-        if self.batch_size > self.n_steps * self.n_envs:
-            raise ValueError(f"TrainConfig.batch_size {self.batch_size} exceeds the rollout size "
-                             f"n_steps * n_envs = {self.n_steps * self.n_envs}")
+        for name in ("pi_layers", "vf_layers"):
+            if not getattr(self, name) or min(getattr(self, name)) < 1:
+                raise ValueError(f"TrainConfig.{name} needs at least one layer of width >= 1, got "
+                                 f"{getattr(self, name)}")
+
+    def _check_coefficients(self) -> None:
         for name in ("gamma", "gae_lambda"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"TrainConfig.{name} must be in [0, 1], got {getattr(self, name)}")
-        if self.demonstrations is not None:
-            from musclewalk.training.demonstrations import split_demonstrator
-
-            split_demonstrator(self.demonstrations)  # the form only: the file is checked when the run starts
         for name in ("clip_range", "learning_rate", "clip_obs", "bc_learning_rate"):
             v = getattr(self, name)
             if not (v > 0 and math.isfinite(v)):
                 raise ValueError(f"TrainConfig.{name} must be > 0, got {v}")
         if self.ent_coef < 0 or self.vf_coef < 0 or self.max_grad_norm <= 0:
             raise ValueError("TrainConfig needs ent_coef >= 0, vf_coef >= 0 and max_grad_norm > 0")
-        for name in ("pi_layers", "vf_layers"):
-            if not getattr(self, name) or min(getattr(self, name)) < 1:
-                raise ValueError(f"TrainConfig.{name} needs at least one layer of width >= 1, got "
-                                 f"{getattr(self, name)}")
+
+    def _check_combinations(self) -> None:
+        if self.batch_size > self.n_steps * self.n_envs:
+            raise ValueError(f"TrainConfig.batch_size {self.batch_size} exceeds the rollout size "
+                             f"n_steps * n_envs = {self.n_steps * self.n_envs}")
         if self.encoder is not None and self.obs_normalization == "vecnormalize":
             raise ValueError("TrainConfig.obs_normalization 'vecnormalize' cannot be used with an encoder: the "
                              "encoder z-scores raw observations with its own statistics (use 'auto' or 'none')")
