@@ -67,6 +67,16 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[BinaryIO], objec
     return Path(path)
 
 
+def remove_temp_files(folder: str | os.PathLike[str], suffix: str = ".tmp") -> list[Path]:
+    """Delete the hidden temporary files (``.<name>.<random><suffix>``) that writers of :func:`atomic_path`
+    killed mid-write left in ``folder``; returns them. (Each writer also removes its own stale ones.)"""
+    d = Path(folder)
+    gone = list(d.glob(f".*{suffix}")) if d.is_dir() else []
+    for p in gone:
+        p.unlink(missing_ok=True)
+    return gone
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
     """:func:`atomic_write` of ``data``."""
     return atomic_write(path, lambda f: f.write(data))

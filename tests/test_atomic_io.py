@@ -68,3 +68,13 @@ def test_atomic_write_dir_recovers_from_a_kill_between_the_renames(tmp_path):
         atomic_write_dir(target, lambda d: None, what="an encoder artifact")
     assert (target / "kept.txt").read_text() == "old"
     assert sorted(q.name for q in tmp_path.iterdir()) == ["art"]
+
+
+def test_remove_temp_files_only_takes_hidden_temporaries(tmp_path):
+    from musclewalk.atomic_io import remove_temp_files
+
+    for name in (".model.zip.x1y2.tmp", "notes.tmp", ".hidden.json", "model.zip"):
+        (tmp_path / name).write_text("x")
+    assert [p.name for p in remove_temp_files(tmp_path)] == [".model.zip.x1y2.tmp"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".hidden.json", "model.zip", "notes.tmp"]
+    assert remove_temp_files(tmp_path / "absent") == []

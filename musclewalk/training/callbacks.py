@@ -1,4 +1,5 @@
-"""SB3 callbacks of a run: reward terms to TensorBoard, atomic checkpoints, and atomic model saving."""
+"""SB3 callbacks of a run: reward terms to TensorBoard, atomic checkpoints, and atomic model saving (through
+:mod:`musclewalk.atomic_io`)."""
 
 from __future__ import annotations
 
@@ -7,20 +8,13 @@ import os
 import pickle
 from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
 from musclewalk.atomic_io import atomic_write
 from musclewalk.envs.run_folder import CHECKPOINT_DIR, checkpoints, vecnormalize_for
 from musclewalk.training.vec import REWARD_TERMS, TermMeans
-
-
-def atomic_save(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
-    """Call ``write(file)`` on a temporary file ``.<name>.<random>.tmp`` next to ``path``, fsync it and rename it
-    to ``path``: a reader (or a resumed run) never sees a partial file, and a crash leaves only a hidden
-    ``.tmp`` file that nothing picks up."""
-    return atomic_write(path, write)
 
 
 def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path], object] | None = None) -> Path:
@@ -30,19 +24,10 @@ def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path],
     path = Path(path)
     vn = model.get_vec_normalize_env()
     if vn is not None:
-        atomic_save(vecnormalize_for(path), lambda f: pickle.dump(vn, f))
+        atomic_write(vecnormalize_for(path), lambda f: pickle.dump(vn, f))
     if extra is not None:
         extra(path)
-    return atomic_save(path, model.save)
-
-
-def remove_temp_files(folder: str | os.PathLike[str]) -> list[Path]:
-    """Delete the hidden ``.*.tmp`` files an interrupted :func:`atomic_save` left in ``folder``."""
-    d = Path(folder)
-    gone = [p for p in d.glob(".*.tmp")] if d.is_dir() else []
-    for p in gone:
-        p.unlink(missing_ok=True)
-    return gone
+    return atomic_write(path, model.save)
 
 
 class RewardTermsCallback(BaseCallback):

@@ -340,7 +340,7 @@ def resume(run_dir: str | os.PathLike[str], total_timesteps: int | None = None) 
 def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> TrainResult:
     from stable_baselines3.common.utils import set_random_seed
 
-    from musclewalk.training.callbacks import remove_temp_files
+    from musclewalk.atomic_io import remove_temp_files
 
     t0 = time.perf_counter()
     run = Path(run_dir)
