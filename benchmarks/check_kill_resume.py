@@ -1,5 +1,6 @@
 """kill -9 at random moments of ``see collect``, ``see fit``, ``act train`` and ``control optimize``, then the
-documented re-run (the same command; ``act train --resume RUN`` once the run has a checkpoint): does every one
+documented re-run (the same command; ``act train --resume RUN`` once the folder holds a run, its config.json
+written: the trainer refuses the same command there and says so): does every one
 finish, with the same result as an uninterrupted run and no stray temporary files?
 
 For each command, ``--kills`` runs (default 5, so 20 in all) are each killed with SIGKILL after a random delay
@@ -16,7 +17,7 @@ command succeeds (a re-run may itself be killed again with probability 1/2, at m
 
 Prints one line per run and the totals.
 
-    python benchmarks/check_kill_resume.py [--kills 5] [--seed 0] [--work DIR]
+    python benchmarks/check_kill_resume.py [--kills 5] [--seed 0] [--work DIR] [--only 'act train' ...]
 """
 
 from __future__ import annotations
@@ -132,6 +133,8 @@ def main() -> None:
     p.add_argument("--kills", type=int, default=5)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--work", default=None, help="working folder (default: a temporary one, removed)")
+    p.add_argument("--only", nargs="+", default=None, metavar="COMMAND",
+                   help="check only these commands, e.g. 'act train' (see fit still needs see collect's data)")
     a = p.parse_args()
     rng = random.Random(a.seed)
     work = Path(a.work) if a.work else Path(tempfile.mkdtemp(prefix="mw-kill-"))
@@ -149,6 +152,12 @@ def main() -> None:
                              lambda o, ref: json.loads((o / "best.json").read_text())["params"]
                              == json.loads((ref / "best.json").read_text())["params"]),
     }
+    if a.only:
+        unknown = sorted(set(a.only) - set(commands))
+        if unknown:
+            raise SystemExit(f"--only: unknown command(s) {unknown}; known: {sorted(commands)}")
+        keep = set(a.only) | ({"see collect"} if "see fit" in a.only else set())
+        commands = {k: v for k, v in commands.items() if k in keep}
     ok = total = 0
     # the uninterrupted references (see fit's data first)
     refs: dict[str, tuple[Path, float]] = {}
@@ -171,7 +180,10 @@ def main() -> None:
             reruns, rc = 0, None
             while rc != 0 and reruns < 5:
                 args = cmd(out)
-                if name == "act train" and (out / "checkpoints").is_dir() and _checkpoints(out):
+                # the documented re-run of a run folder (its config.json written): --resume, which starts over
+                # from the recorded config when the kill came before the first checkpoint
+                if name == "act train" and ((out / "config.json").is_file()
+                                            or ((out / "checkpoints").is_dir() and _checkpoints(out))):
                     args = ["act", "train", "--resume", str(out)]
                 again = rng.uniform(0.2, wall) if reruns < 2 and rng.random() < 0.5 else None
                 rc, _ = _run(args, repo, again)
