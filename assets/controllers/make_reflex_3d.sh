@@ -4,10 +4,17 @@
 # Yu, Turk & Liu 2018), then four stages without it (a wider population, then 8 and 10 starts of 15 s for robustness). Each stage starts from the previous stage's best;
 # --generations is the generation at which each stage's best was found, so the chain reproduces the shipped file.
 # Run from the repository root with the package installed; the run folders land in runs/ (resumable: re-run).
+#
+#   bash assets/controllers/make_reflex_3d.sh           # the nine stages -> reflex_3d_1.25_v3_draft.json
+#   bash assets/controllers/make_reflex_3d.sh --steer   # one more stage -> reflex_3d_1.25_v3_draft2.json: from the
+#       v3 draft with the steering gain cy_f set to 0.15 (reflex_3d_1.25_v3_steer_start.json, parameter version 2),
+#       15 starts of 10 s that move every generation (--phase-jitter), drift and foot-flat weighed more
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
 four=(--episode-s 10 --phases 0.0 0.25 0.5 0.75)
+fifteen=(--episode-s 10 --phases 0.0 0.0667 0.1333 0.2 0.2667 0.3333 0.4 0.4667 0.5333 0.6 0.6667 0.7333 0.8 0.8667
+         0.9333 --phase-jitter 0.0333)
 prev=assets/controllers/reflex_2d_1.25_v2_footflat.json
 stage() {  # stage NAME SEED GENERATIONS [more optimize options]
     local out="runs/r3d_$1" seed="$2" gens="$3"
@@ -16,6 +23,13 @@ stage() {  # stage NAME SEED GENERATIONS [more optimize options]
         --out "$out"
     prev="$out/best.json"
 }
+if [[ "${1:-}" == "--steer" ]]; then
+    prev=assets/controllers/reflex_3d_1.25_v3_steer_start.json
+    stage steer    33  139   --sigma0 0.03 --frontal-sigma 0.06 "${fifteen[@]}" --popsize 24 --drift-weight 40 \
+        --flat-weight 40
+    cp "$prev" assets/controllers/reflex_3d_1.25_v3_draft2.json
+    exit 0
+fi
 #     name         seed gens  assistance              CMA-ES step sizes                 starts, population
 stage assist_0.5    21   12   --frontal-assist 0.5    --sigma0 0.08 --frontal-sigma 0.3  "${four[@]}" --popsize 16
 stage assist_0.25   22    4   --frontal-assist 0.25   --sigma0 0.08 --frontal-sigma 0.3  "${four[@]}" --popsize 16
