@@ -14,6 +14,8 @@ CONTROLLERS = ASSETS_DIR / "controllers"
     ("reflex_2d_1.25_v2.json", 10.0, (0.0,)),
     # the 3-D draft walks 15-20 s from phases 0, 0.4, 0.6, 0.8 (assets/controllers/README.md); 10 s here
     ("reflex_3d_1.25_v3_draft.json", 10.0, (0.0, 0.6)),
+    # draft2 (steering, version 2): 20 s from phases 0 and 0.4 and from 10 of 20 random ones
+    ("reflex_3d_1.25_v3_draft2.json", 10.0, (0.0, 0.4)),
 ])
 def test_shipped_walker_walks(name, seconds, phases):
     p = ReflexParams.load(CONTROLLERS / name)
