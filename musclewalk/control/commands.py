@@ -58,9 +58,13 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def _cmd_evaluate(a: argparse.Namespace) -> int:
-    from musclewalk.control.gait import evaluate_params
+    from musclewalk.control.gait import evaluate_params, random_phases
 
-    ev = evaluate_params(a.params, seconds=a.seconds, phases=tuple(a.phases), env=a.env, out=a.out,
+    if a.random_starts is not None and a.phases is not None:
+        raise ValueError("control evaluate: give --phases or --random-starts, not both")
+    phases = (random_phases(a.random_starts, a.seed) if a.random_starts is not None
+              else tuple(a.phases if a.phases is not None else (0.0, 0.2, 0.4, 0.6, 0.8)))
+    ev = evaluate_params(a.params, seconds=a.seconds, phases=phases, env=a.env, out=a.out,
                          init_activation=a.init_activation)
     print(json.dumps(ev["summary"], indent=2))
     if a.out:
@@ -95,7 +99,10 @@ def add_control_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     r.set_defaults(func=_cmd_run)
     e = sub.add_parser("evaluate", help="gait metrics over several starts, gait cycles against the reference")
     common(e)
-    e.add_argument("--phases", type=float, nargs="+", default=[0.0, 0.2, 0.4, 0.6, 0.8],
+    e.add_argument("--phases", type=float, nargs="+", default=None,
                    help="reference phases of the starts (default: 0 0.2 0.4 0.6 0.8)")
+    e.add_argument("--random-starts", type=int, default=None, metavar="N",
+                   help="instead: N start phases drawn uniformly by numpy's default_rng(--seed)")
+    e.add_argument("--seed", type=int, default=0, help="seed of --random-starts (default 0)")
     e.add_argument("--out", help="folder for evaluation.json / .md, gait_cycles.png and the rollouts")
     e.set_defaults(func=_cmd_evaluate)

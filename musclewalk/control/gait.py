@@ -220,6 +220,14 @@ def run_controller(params: str | os.PathLike[str] | ReflexParams, *, seconds: fl
     return r
 
 
+def random_phases(n: int, seed: int = 0) -> tuple[float, ...]:
+    """``n`` start phases drawn uniformly from [0, 1) by ``numpy.random.default_rng(seed)`` (``control evaluate
+    --random-starts N --seed S``): starts between the ones a controller was tuned on, reproducibly."""
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"random starts must be an integer >= 1, got {n!r}")
+    return tuple(float(p) for p in np.random.default_rng(seed).uniform(0.0, 1.0, n))
+
+
 def evaluate_params(params: str | os.PathLike[str] | ReflexParams, *, seconds: float | None = None,
                     phases: Sequence[float] = (0.0, 0.2, 0.4, 0.6, 0.8), env: str | None = None,
                     out: str | os.PathLike[str] | None = None, init_activation: float | None = None

@@ -69,3 +69,24 @@ def test_evaluate_writes_its_report(tmp_path):
     for name in ("evaluation.json", "evaluation.md", "gait_cycles.png", "episode_0_phase_0.30.mot"):
         assert (tmp_path / "ev" / name).stat().st_size > 0
     assert "| no fall |" in (tmp_path / "ev" / "evaluation.md").read_text()
+
+
+def test_random_starts_are_numpys_uniform_draw_and_reach_the_cli(tmp_path, capsys):
+    import json
+
+    from musclewalk.cli import main
+    from musclewalk.control.gait import random_phases
+
+    want = np.random.default_rng(2026).uniform(0.0, 1.0, 3)
+    assert random_phases(3, 2026) == tuple(float(x) for x in want) and all(0 <= p < 1 for p in want)
+    assert random_phases(3, 2026) != random_phases(3, 2027)
+    with pytest.raises(ValueError, match="integer >= 1"):
+        random_phases(0)
+    f = ReflexParams.nominal(2, env_kwargs={"init_activation": 0.1}).save(tmp_path / "p.json")
+    assert main(["control", "evaluate", str(f), "--seconds", "0.2", "--random-starts", "2", "--seed", "5",
+                 "--out", str(tmp_path / "ev")]) == 0
+    ev = json.loads((tmp_path / "ev" / "evaluation.json").read_text())
+    assert ev["phases"] == list(random_phases(2, 5))
+    capsys.readouterr()
+    assert main(["control", "evaluate", str(f), "--random-starts", "2", "--phases", "0.1"]) == 2
+    assert "not both" in capsys.readouterr().err
