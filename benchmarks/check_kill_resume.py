@@ -93,9 +93,11 @@ def _shards(d: Path) -> list[np.ndarray]:
 def _first_session(run: Path) -> dict[str, list[tuple[str, str]]]:
     """The first training session's Monitor episodes per worker: ``{file: [(reward, length), ...]}`` (a resumed
     session writes ``resume<step>_<i>.monitor.csv`` files beside them)."""
+    from musclewalk.envs.run_folder import MONITOR_FILE
+
     out = {}
     for f in sorted((run / "monitor").glob("*.monitor.csv")):
-        if not f.name.startswith("resume"):
+        if (m := MONITOR_FILE.match(f.name)) and m.group(1) is None:
             out[f.name] = [tuple(line.split(",")[:2]) for line in f.read_text().splitlines()[2:]]
     return out
 
@@ -104,10 +106,11 @@ def _merged_curve_ok(run: Path, ref: Path, total_steps: int) -> bool:
     """``compare``'s learning curve (:func:`musclewalk.evaluation.compare.read_monitor`) of a killed and resumed
     run: the uninterrupted run's episodes up to the first resume point, then steps that only grow and never pass
     the run's total by more than one rollout's episodes (nothing counted twice)."""
-    from musclewalk.evaluation.compare import MONITOR_NAME, read_monitor
+    from musclewalk.envs.run_folder import MONITOR_FILE
+    from musclewalk.evaluation.compare import read_monitor
 
     starts = [int(m.group(1)) for f in (run / "monitor").glob("*.monitor.csv")
-              if (m := MONITOR_NAME.match(f.name)) and m.group(1)]
+              if (m := MONITOR_FILE.match(f.name)) and m.group(1)]
     steps, length, _ = read_monitor(run / "monitor")
     _, ref_length, _ = read_monitor(ref / "monitor")
     first = min(starts) if starts else total_steps

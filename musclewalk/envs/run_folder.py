@@ -9,7 +9,8 @@ A run folder (``musclewalk act train --out RUN``, written by :mod:`musclewalk.tr
     RUN/model.zip           the final SB3 PPO model
     RUN/vecnormalize.pkl    observation-normalisation statistics, when VecNormalize is used
     RUN/checkpoints/        ppo_<steps>_steps.zip (+ vecnormalize_<steps>_steps.pkl), written atomically
-    RUN/monitor/            SB3 Monitor CSVs, one per worker
+    RUN/monitor/            SB3 Monitor CSVs, one per worker and session: <i>.monitor.csv, then
+                            resume<S>_<i>.monitor.csv for a session resumed from the checkpoint at step S
     RUN/tb/                 TensorBoard logs (every reward term)
 
 This module is the one reader of that contract (its names are the constants below):
@@ -64,6 +65,9 @@ ENCODER_DIR = "encoder"
 ENCODER_ARTIFACT_FILE = "artifact.json"
 CHECKPOINT_DIR = "checkpoints"
 MONITOR_DIR = "monitor"
+#: A Monitor CSV's name: ``<i>.monitor.csv`` (worker i of the first session) or ``resume<S>_<i>.monitor.csv``
+#: (of the session resumed from the checkpoint at step S, :func:`monitor_session`); group 1 is S, group 2 is i.
+MONITOR_FILE = re.compile(r"^(?:resume(\d+)_)?(\d+)\.monitor\.csv$")
 TENSORBOARD_DIR = "tb"
 #: How the trainer records ``obs_normalization`` (resolved: ``"auto"`` is never written).
 OBS_NORMALIZATIONS = ("vecnormalize", "none")
@@ -218,6 +222,12 @@ def config_uses_vecnormalize(config: Mapping[str, Any], source: str | os.PathLik
 
 
 # ---------------------------------------------------------------------------------------------- model files
+
+
+def monitor_session(start_step: int) -> str:
+    """The Monitor file prefix of a training session that starts at ``start_step`` (0: the first; see
+    :data:`MONITOR_FILE`)."""
+    return f"resume{start_step}_" if start_step else ""
 
 
 def checkpoints(run_dir: str | os.PathLike[str]) -> list[tuple[int, Path]]:

@@ -21,7 +21,6 @@ import csv
 import io
 import json
 import os
-import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -33,7 +32,7 @@ from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_bytes, atomic_write_text
 from musclewalk.envs.rollout import Rollout
-from musclewalk.envs.run_folder import CONFIG_FILE
+from musclewalk.envs.run_folder import CONFIG_FILE, MONITOR_FILE
 from musclewalk.evaluation.evaluate import EVALUATION_FILE, evaluate_run, load_evaluation, load_rollouts
 from musclewalk.motion.gait_metrics import (
     REFERENCE_STANCE_FRACTION,
@@ -71,11 +70,6 @@ class RunResult:
 
 
 # -- pure helpers --------------------------------------------------------------------------------------------
-#: A Monitor file of the trainer: ``<i>.monitor.csv`` (the first session) or ``resume<S>_<i>.monitor.csv`` (a
-#: session resumed from the checkpoint at step S; :func:`musclewalk.training.train.resume`).
-MONITOR_NAME = re.compile(r"^(?:resume(\d+)_)?(\d+)\.monitor\.csv$")
-
-
 def _monitor_rows(path: Path) -> list[tuple[float, float, float]]:
     """``(absolute end time, length, reward)`` of each episode of one Monitor CSV (its header's ``t_start`` plus
     the row's relative ``t``; a missing or unreadable header counts as 0, an unreadable row is skipped)."""
@@ -111,7 +105,7 @@ def read_monitor(monitor_dir: str | os.PathLike[str]) -> tuple[FloatArray, Float
     d = Path(monitor_dir)
     sessions: dict[int, list[tuple[float, float, float]]] = {}
     for path in sorted(d.glob("*.monitor.csv")) if d.is_dir() else []:
-        m = MONITOR_NAME.match(path.name)
+        m = MONITOR_FILE.match(path.name)
         if m is not None:
             sessions.setdefault(int(m.group(1) or 0), []).extend(_monitor_rows(path))
     steps: list[float] = []

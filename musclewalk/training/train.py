@@ -36,6 +36,7 @@ from musclewalk.envs.run_folder import (
     VERSIONS_FILE,
     check_model_file,
     checkpoints,
+    monitor_session,
     vecnormalize_for,
 )
 from musclewalk.threads import torch_threads
@@ -361,7 +362,7 @@ def _resume(run_dir: str | os.PathLike[str], total_timesteps: int | None) -> Tra
     seed = cfg.seed + start  # fresh episodes, reproducible per resume point
     stats = vecnormalize_for(path) if cfg.uses_vecnormalize else None
     plugin = reward_plugin(cfg, run, resume_from=path)
-    venv = build_training_env(cfg, run, seed=seed, session=f"resume{start}_", vecnormalize_stats=stats,
+    venv = build_training_env(cfg, run, seed=seed, session=monitor_session(start), vecnormalize_stats=stats,
                               plugin=plugin)
     try:
         model = load_for_training(path, venv, cfg, run)
