@@ -23,15 +23,15 @@ import numpy as np
 
 from musclewalk.control.params import ReflexParams
 from musclewalk.control.reflex import ReflexController
-from musclewalk.model.contact_law import hunt_crossley_normal_force
+from musclewalk.model.contact_law import depth_for_force, hunt_crossley_normal_force
 
 WALKERS = ("assets/controllers/reflex_2d_1.25_v2_footflat.json", "assets/controllers/reflex_3d_1.25_v3_draft.json")
 BANDS_MM = (0.0, 2.0, 4.0, 6.0, 8.0, 10.0)
 
 
-def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], float]:
-    """``(n, 5)`` rows of (sphere index, radius m, depth m, rate m/s, MuJoCo normal force N), the sphere names,
-    and the largest total force on one foot (N)."""
+def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], list[float], float]:
+    """``(n, 5)`` rows of (sphere index, radius m, depth m, rate m/s, MuJoCo normal force N), the sphere names and
+    radii (m), and the largest total force on one foot (N)."""
     c = ReflexController(ReflexParams.load(params_file))
     env = c.make_env(int(round(seconds / 0.01)))
     env.reset(seed=0, options={"phase": 0.0})
@@ -65,7 +65,7 @@ def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], fl
         if term or trunc:
             break
     env.close()
-    return np.asarray(rows), names, foot_peak
+    return np.asarray(rows), names, [float(m.geom_size[g, 0]) for g in geoms], foot_peak
 
 
 def main() -> None:
@@ -74,7 +74,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=10.0)
     a = ap.parse_args()
     for path in a.params:
-        rows, names, foot_peak = samples(path, a.seconds)
+        rows, names, radii, foot_peak = samples(path, a.seconds)
         hc = np.array([float(hunt_crossley_normal_force(r, dep, rate)) for _, r, dep, rate, _ in rows])
         print(f"\n{path}: {len(rows)} sphere-contact samples over {a.seconds:g} s")
         print("depth band (mm) | samples | MuJoCo force, median (N) | Hunt-Crossley at the same samples (N) | ratio")
@@ -86,19 +86,12 @@ def main() -> None:
                 continue
             mj, h = float(np.median(rows[sel, 4])), float(np.median(hc[sel]))
             print(f"{lo:.0f}-{hi:.0f} | {int(sel.sum())} | {mj:.0f} | {h:.1f} | {mj / max(h, 1e-9):.0f}x")
-        heel = np.array([n.endswith("heel") for n in names])
-        share = {k: float(np.max(rows[rows[:, 0] == k, 4])) if np.any(rows[:, 0] == k) else 0.0
-                 for k in range(len(names))}
         print(f"deepest penetration {depth_mm.max():.1f} mm (95th percentile {np.percentile(depth_mm, 95):.1f} mm); "
               f"largest sphere force {rows[:, 4].max():.0f} N; largest foot force {foot_peak:.0f} N")
         # the static depth at which a heel and two toes carry the peak foot force, split as heel : toes ~ 1 : 1
-        from musclewalk.model.contact_law import depth_for_force
-
-        r_heel = float(rows[rows[:, 0] == int(np.argmax(heel)), 1][0]) if np.any(rows[:, 0] == int(np.argmax(heel))) \
-            else 0.05
-        dep = float(np.max([depth_for_force(r_heel, foot_peak / 2), depth_for_force(0.025, foot_peak / 4)]))
-        print(f"Hunt-Crossley depth for that foot force (heel half, each toe a quarter): {1e3 * dep:.0f} mm; "
-              f"largest single-sphere force seen: {max(share.values()):.0f} N")
+        r_heel, r_toe = (radii[next(k for k, n in enumerate(names) if part in n)] for part in ("heel", "toe"))
+        dep = max(float(depth_for_force(r_heel, foot_peak / 2)), float(depth_for_force(r_toe, foot_peak / 4)))
+        print(f"Hunt-Crossley depth for that foot force (heel half, each toe a quarter): {1e3 * dep:.0f} mm")
 
 
 if __name__ == "__main__":
