@@ -156,7 +156,8 @@ class SensorReader:
                              jp(f"hip_adduction_{s}"), fib, inv,
                              (layout.index("body_pos", f"calcn_{s}.y"), layout.index("body_pos", f"toes_{s}.y")))
 
-    def body(self, obs: NDArray[np.floating]) -> BodySensors:
+    def body(self, obs: NDArray[np.floating], y_left: float = 0.0) -> BodySensors:
+        """The trunk's sensors from one observation; ``y_left``: the controller's displacement estimate (3-D)."""
         yaw = float(obs[self._yaw]) if self.frontal else 0.0
         vx, vz = float(obs[self._vx]), float(obs[self._vz])
         c, s = math.cos(yaw), math.sin(yaw)
@@ -164,7 +165,8 @@ class SensorReader:
         v_fwd, v_right = vx * c - vz * s, vx * s + vz * c
         roll, droll = (float(obs[self._list]), float(obs[self._dlist])) if self.frontal else (0.0, 0.0)
         return BodySensors(-float(obs[self._tilt]), -float(obs[self._dtilt]), roll, droll, v_fwd,
-                           -v_right if self.frontal else 0.0, -vz if self.frontal else 0.0)
+                           -v_right if self.frontal else 0.0, -vz if self.frontal else 0.0,
+                           y_left if self.frontal else 0.0)
 
     def leg(self, obs: NDArray[np.floating], side: str) -> LegSensors:
         fy, fyc, hip, dhip, knee, dknee, ankle, add, fib, inv, (hc, ht) = self._legs[side]
@@ -462,10 +464,8 @@ class ReflexController:
         if self.reader is None:
             raise RuntimeError("call reset(env, rng) before act(obs)")
         rd = self.reader
-        body = rd.body(obs)
-        if self.frontal:  # the displacement so far (the step's speed moves it on after this step's command)
-            body = replace(body, y_left=self.y_left)
-            self.y_left += body.v_left_world * self._dt
+        body = rd.body(obs, self.y_left)  # the displacement so far; this step's speed moves it on afterwards
+        self.y_left += body.v_left_world * self._dt  # (0 in 2-D)
         legs = {s: rd.leg(obs, s) for s in SIDES}
         if not self.phases:
             if not (legs["r"].contact or legs["l"].contact):  # no ground force yet: the lower foot stands
