@@ -134,7 +134,7 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     ## Model
     OpenSim's ``gait14dof22musc`` (3-D: 14 DoF, or its planar variant: 9 DoF) built into MuJoCo by
-    :mod:`musclewalk.model.mjcf_build`; Y up, X forward, Z to the right. Physics timestep 0.005 s.
+    :mod:`musclewalk.model.build`; Y up, X forward, Z to the right. Physics timestep 0.005 s.
     ``physics='thelen'`` (v2) has OpenSim's Thelen2003 muscles (:class:`~musclewalk.model.stepping.ThelenStepper`,
     :mod:`musclewalk.model.thelen`): elastic tendons with the fibre length as a state (the tendon-fibre
     equilibrium solved every step, backward Euler in the fibre velocity), the Thelen curves and constant-thickness

@@ -17,7 +17,7 @@ keeps the gait natural *with* the wearer working ("assist as needed"), not the o
 term charges the exoskeleton for every N m it applies; ``w_torque`` against ``w_participation`` sets the trade-off.
 The effort term (weight 0 by default) is for assisting a *healthy* wearer: with ``w_participation`` 0 it pays
 the exoskeleton for every bit of effort it saves the wearer. The symmetry term is the step-time symmetry index
-(Robinson et al. 1987, as :func:`musclewalk.evaluation.metrics.step_symmetry_index`) of the latest right and left
+(Robinson et al. 1987, as :func:`musclewalk.motion.gait_metrics.step_symmetry_index`) of the latest right and left
 steps, measured online at heel strikes and held until the next one: a limp costs on every step it lasts.
 """
 
@@ -62,7 +62,7 @@ class StepTimer:
 
     A heel strike of a foot is its vertical force rising above ``threshold`` (N) after the foot was unloaded for
     at least ``min_swing`` s and at least ``min_interval`` s after its previous strike (the rules of
-    :func:`musclewalk.evaluation.metrics.heel_strikes_from_grf`, without its look-ahead stance check). The right
+    :func:`musclewalk.motion.gait_metrics.heel_strikes_from_grf`, without its look-ahead stance check). The right
     step ``T_r`` is the time from a left strike to the next right one, the left step ``T_l`` the reverse.
     :attr:`symmetry` is ``2 |T_r - T_l| / (T_r + T_l)`` of the latest of each (0 until both were seen).
     """

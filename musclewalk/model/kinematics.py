@@ -1,6 +1,6 @@
 """Kinematic read-outs of a built model: OpenSim coordinates, couplings, musculotendon lengths, moment arms.
 
-These functions take a compiled ``mujoco.MjModel`` produced by :mod:`musclewalk.model.mjcf_build`.
+These functions take a compiled ``mujoco.MjModel`` produced by :mod:`musclewalk.model.build`.
 Coordinate values are in rad (rotational) or m (translational).
 """
 

@@ -63,7 +63,7 @@ class KneePaths:
     """The knee path correction of a built gait14dof22musc model (module docstring).
 
     Args:
-        model: a model built by :mod:`musclewalk.model.mjcf_build` (read, not changed).
+        model: a model built by :mod:`musclewalk.model.build` (read, not changed).
         path: OpenSim's table (default: :data:`KNEE_PATHS_CSV`).
 
     Attributes:

@@ -79,7 +79,7 @@ def add_bone_meshes(spec: mujoco.MjSpec, mesh_dir: str | os.PathLike[str] | None
     :data:`HIDDEN_GROUP`.
 
     Args:
-        spec: a gait14dof22musc-style spec (:mod:`musclewalk.model.mjcf_build`); it must keep explicit body
+        spec: a gait14dof22musc-style spec (:mod:`musclewalk.model.build`); it must keep explicit body
             inertias (``compiler inertiafromgeom="false"``).
         mesh_dir: folder of the STL files (default :data:`MESH_DIR`).
         hide_stand_ins: hide the capsule stand-ins the bones replace.

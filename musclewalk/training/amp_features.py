@@ -64,7 +64,7 @@ class AMPFeatureMap:
     """``phi(s)`` for one compiled model (indices resolved once; see the module docstring for the features).
 
     Args:
-        model: a model built by :mod:`musclewalk.model.mjcf_build` (3-D or planar), e.g. ``env.unwrapped.physics
+        model: a model built by :mod:`musclewalk.model.build` (3-D or planar), e.g. ``env.unwrapped.physics
             .model``. The pelvis must have slide joints ``pelvis_tx``/``pelvis_ty`` (``pelvis_tz`` optional).
 
     Attributes:
