@@ -103,7 +103,7 @@ class WalkPhysics:
     read-outs.
 
     Args:
-        model: a model built by :mod:`musclewalk.model.mjcf_build` (3-D or planar) and passed through
+        model: a model built by :mod:`musclewalk.model.build` (3-D or planar) and passed through
             :func:`instrument`.
         bodies: the bodies of the observation (default :data:`~musclewalk.envs.layout.BODIES`).
         physics: ``"musclewalk"`` (default): :class:`~musclewalk.model.stepping.HillStepper` steps the model
