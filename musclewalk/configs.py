@@ -212,7 +212,7 @@ def _type_mismatch(tp: Any, v: Any) -> str | None:
         if not isinstance(v, (list, tuple)):
             return "a list"
         if len(args) == 2 and args[1] is Ellipsis:
-            bad = next((_type_mismatch(args[0], x) for x in v if _type_mismatch(args[0], x)), None)
+            bad = next((m for m in (_type_mismatch(args[0], x) for x in v) if m is not None), None)
             return None if bad is None else f"a list of which every entry is {bad}"
         return None
     if tp in (dict, Mapping) or origin in (dict, Mapping):

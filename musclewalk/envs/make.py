@@ -81,7 +81,8 @@ def check_env_kwargs(env_id: str, env_kwargs: Any, source: str, field: str = "en
     cls = getattr(importlib.import_module(module), name)
     try:
         check_field_types(cls, env_kwargs)
-        check_field_types(WalkConfig, env_kwargs)  # an exoskeleton task's wearer takes WalkConfig fields too
+        if cls is not WalkConfig:  # an exoskeleton task's wearer takes WalkConfig fields too
+            check_field_types(WalkConfig, env_kwargs)
         cls.from_kwargs(**{**spec.kwargs, **env_kwargs})
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{source}: field {field!r} is not valid for {env_id}: {exc}") from None
