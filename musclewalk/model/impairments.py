@@ -91,9 +91,6 @@ class Impairment:
         strength = raw.get("strength", {})
         if not isinstance(strength, Mapping):
             raise ValueError(f"{source}: 'strength' must map muscle names to factors, got {strength!r}")
-        for key in ("name", "description"):
-            if key in raw and not isinstance(raw[key], str):
-                raise ValueError(f"{source}: field {key!r} must be a string, got {raw[key]!r}")
         return dataclass_from_dict(cls, {**raw, "name": raw.get("name", Path(source).stem),
                                          "description": raw.get("description", ""),
                                          "strength": {str(k): v for k, v in strength.items()}}, source)
