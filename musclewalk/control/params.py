@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.configs import atomic_write_json
+from musclewalk.model.assets import ASSETS_DIR
 
 FloatArray = NDArray[np.float64]
 
@@ -277,6 +278,26 @@ class ReflexParams:
     def nominal(cls, dimension: int, **kw: Any) -> ReflexParams:
         kw.setdefault("env_id", default_env_id(dimension))
         return cls(dimension, nominal(dimension), **kw)
+
+
+#: The packaged controller parameter files (a bare name given to :func:`controller_file`).
+CONTROLLERS_DIR = ASSETS_DIR / "controllers"
+
+
+def controller_file(name_or_path: str) -> Path:
+    """A controller parameter file: a path, or a bare name of ``assets/controllers/`` (``.json`` optional).
+
+    Raises:
+        FileNotFoundError: neither exists.
+    """
+    p = Path(name_or_path)
+    if p.is_file():
+        return p
+    for cand in (CONTROLLERS_DIR / name_or_path, CONTROLLERS_DIR / f"{name_or_path}.json"):
+        if cand.is_file():
+            return cand
+    raise FileNotFoundError(f"controller {name_or_path!r}: no such file, and no {CONTROLLERS_DIR.name}/"
+                            f"{name_or_path}.json among the packaged controllers")
 
 
 def check_env(env_id: Any, env_kwargs: dict[str, Any], dimension: int, source: str) -> None:

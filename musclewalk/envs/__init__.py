@@ -49,6 +49,12 @@ EXO_ENV_IDS: dict[str, dict[str, str]] = {
     "musclewalk/ExoWalk3D-v0": {"model": "gait14dof22musc", "physics": "thelen",
                                 "wearer": "reflex:reflex_3d_1.25_draft"},
 }
+#: Residual learning on a reflex walker (:class:`musclewalk.control.residual.ResidualWalkEnv`: the action corrects
+#: the base controller's excitations) and the fields each sets; the walking task is the base file's env.
+RESIDUAL_ENV_IDS: dict[str, dict[str, str]] = {
+    "musclewalk/ResidualWalk3D-v0": {"base": "reflex_3d_1.25_v3_draft2"},
+    "musclewalk/ResidualWalk2D-v0": {"base": "reflex_2d_1.25_v2"},
+}
 #: The current version of each environment (what ``Walk3D`` / ``Walk2D`` mean on the command line).
 CURRENT_ENV_IDS: dict[str, str] = {"Walk3D": "musclewalk/Walk3D-v3", "Walk2D": "musclewalk/Walk2D-v2"}
 #: The environment commands use by default: the current 3-D one.
@@ -62,9 +68,13 @@ for _id, _kwargs in EXO_ENV_IDS.items():
     if _id not in gym.registry:
         gym.register(id=_id, entry_point="musclewalk.exo.env:ExoWalkEnv", kwargs=dict(_kwargs),
                      max_episode_steps=MAX_EPISODE_STEPS)
+for _id, _kwargs in RESIDUAL_ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(id=_id, entry_point="musclewalk.control.residual:ResidualWalkEnv", kwargs=dict(_kwargs),
+                     max_episode_steps=MAX_EPISODE_STEPS)
 
 __all__ = [
     "BLOCK_NAMES", "BODIES", "CURRENT_ENV_IDS", "DEFAULT_ENV_ID", "ENV_IDS", "EXO_ENV_IDS", "IMITATION_COORDINATES",
-    "MAX_EPISODE_STEPS",
+    "MAX_EPISODE_STEPS", "RESIDUAL_ENV_IDS",
     "Block", "ObservationLayout", "WalkConfig", "WalkEnv", "walk_layout",
 ]

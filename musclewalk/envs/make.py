@@ -40,15 +40,16 @@ class ExcitationAction(gym.ActionWrapper):
 #: The config class of each environment class (``entry_point`` of its registration): what its ``env_kwargs`` are
 #: checked with (:func:`check_env_kwargs`), imported by name only when asked for.
 _CONFIG_CLASSES = {"musclewalk.envs.walk:WalkEnv": "musclewalk.envs.config:WalkConfig",
-                   "musclewalk.exo.env:ExoWalkEnv": "musclewalk.exo.env:ExoConfig"}
+                   "musclewalk.exo.env:ExoWalkEnv": "musclewalk.exo.env:ExoConfig",
+                   "musclewalk.control.residual:ResidualWalkEnv": "musclewalk.control.residual:ResidualConfig"}
 
 
 def check_env_id(env_id: Any, source: str, field: str = "env_id") -> str:
     """``env_id`` if it is a registered gymnasium id, else a ValueError naming ``source`` (a file), ``field`` and
     the musclewalk ids."""
-    from musclewalk.envs import ENV_IDS, EXO_ENV_IDS
+    from musclewalk.envs import ENV_IDS, EXO_ENV_IDS, RESIDUAL_ENV_IDS
 
-    known = f"musclewalk's: {', '.join([*ENV_IDS, *EXO_ENV_IDS])}"
+    known = f"musclewalk's: {', '.join([*ENV_IDS, *EXO_ENV_IDS, *RESIDUAL_ENV_IDS])}"
     if not isinstance(env_id, str) or not env_id:
         raise ValueError(f"{source}: field {field!r} is {env_id!r}, expected a registered environment id ({known})")
     try:

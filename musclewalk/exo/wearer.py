@@ -27,30 +27,12 @@ from typing import Any
 
 import numpy as np
 
+from musclewalk.control.params import controller_file
 from musclewalk.envs.config import WalkConfig
-from musclewalk.model.assets import ASSETS_DIR
 
-#: Controller parameter files by bare name.
-CONTROLLERS_DIR = ASSETS_DIR / "controllers"
 #: Seconds of healthy walking the reference effort is averaged over.
 HEALTHY_EFFORT_SECONDS = 5.0
 WEARER_KINDS = ("reflex", "sb3")
-
-
-def controller_file(name_or_path: str) -> Path:
-    """A controller parameter file: a path, or a bare name of ``assets/controllers/`` (``.json`` optional).
-
-    Raises:
-        FileNotFoundError: neither exists.
-    """
-    p = Path(name_or_path)
-    if p.is_file():
-        return p
-    for cand in (CONTROLLERS_DIR / name_or_path, CONTROLLERS_DIR / f"{name_or_path}.json"):
-        if cand.is_file():
-            return cand
-    raise FileNotFoundError(f"wearer controller {name_or_path!r}: no such file, and no {CONTROLLERS_DIR.name}/"
-                            f"{name_or_path}.json among the packaged controllers")
 
 
 def split_wearer(spec: str) -> tuple[str, str]:
