@@ -92,4 +92,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
+    osim.Logger.setLevelString("error")
+    osim.Logger.removeFileSink()  # no opensim.log left behind
     main()
