@@ -121,6 +121,9 @@ class OptimizeConfig:
         "help": "reference phases the episodes of each candidate start at (several: robustness)"})
     phase_jitter: float = field(default=0.0, metadata={
         "help": "move every start phase by U(-j, j) cycles, drawn anew each generation (robustness; 0: fixed)"})
+    excitation_noise: float = field(default=0.0, metadata={
+        "help": "robustness: Gaussian noise (sd, excitation units) added to every excitation each control step; one "
+                "draw per start, seeded by (seed, start phase), so a generation's candidates meet the same noise"})
     init_activation: float = field(default=0.1, metadata={
         "help": "every muscle's activation at reset (the stance leg's force feedback needs > 0 to start)"})
     reference: str = field(default="overground", metadata={
@@ -178,6 +181,8 @@ class OptimizeConfig:
             raise ValueError("OptimizeConfig.phases needs at least one starting phase")
         if not (isinstance(self.phase_jitter, (int, float)) and 0.0 <= self.phase_jitter <= 0.5):
             raise ValueError(f"OptimizeConfig.phase_jitter must be in [0, 0.5] cycles, got {self.phase_jitter!r}")
+        if not (isinstance(self.excitation_noise, (int, float)) and 0.0 <= self.excitation_noise <= 0.5):
+            raise ValueError(f"OptimizeConfig.excitation_noise must be in [0, 0.5], got {self.excitation_noise!r}")
         if not 0.0 <= self.init_activation <= 1.0:
             raise ValueError(f"OptimizeConfig.init_activation must be in [0, 1], got {self.init_activation!r}")
 
@@ -386,9 +391,21 @@ def _env(env_id: str, env_kwargs: dict[str, Any], steps: int) -> Any:
     return _ENVS[key]
 
 
+def excitation_noise(sd: float, seed: int, phase: float, steps: int, n: int) -> FloatArray:
+    """The noise of one episode, shape ``(steps, n)`` (excitation units): N(0, sd^2) per control step and muscle
+    from a generator seeded by ``(seed, round(phase * 1e9))``. Pure: every candidate meets the same noise at the
+    same start, and a resumed run the same as before (zeros for ``sd`` 0)."""
+    if sd <= 0:
+        return np.zeros((steps, n))
+    rng = np.random.default_rng([seed, int(round(phase * 1e9))])
+    return sd * rng.standard_normal((steps, n))
+
+
 def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], episode_s: float,
-                phase: float) -> EpisodeRecord:
-    """One episode of the reflex controller from the reference at ``phase`` (env cached per process)."""
+                phase: float, noise_sd: float = 0.0, noise_seed: int = 0) -> EpisodeRecord:
+    """One episode of the reflex controller from the reference at ``phase`` (env cached per process); with
+    ``noise_sd`` > 0 the noise :func:`excitation_noise` of ``(noise_seed, phase)`` is added to its excitations
+    (then clipped to [0, 1])."""
     from musclewalk.control.reflex import ReflexController
 
     steps = int(round(episode_s / 0.01))
@@ -413,8 +430,15 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     jidx = [L.index("joint_pos", n) for n in jnames]
     joints: list[NDArray[np.float32]] = []
     terminated = truncated = unstable = False
+    noise = (excitation_noise(noise_sd, noise_seed, phase, steps, int(env.action_space.shape[0]))
+             if noise_sd > 0 else None)
+    k = 0
     while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(ctrl.act(obs))
+        u_exc = ctrl.act(obs)
+        if noise is not None:
+            u_exc = np.clip(u_exc + noise[k], 0.0, 1.0).astype(np.float32)
+        k += 1
+        obs, _, terminated, truncated, info = env.step(u_exc)
         unstable = bool(info.get("sim_unstable", False))
         if unstable:
             break
@@ -454,7 +478,8 @@ def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig,
     """Every start of one candidate (multipliers ``x``): ``phases``, default ``cfg.phases``."""
     params = ReflexParams(cfg.dimension, np.asarray(x, dtype=np.float64), cfg.env_id, cfg.env_kwargs, cfg.speed)
     ref = reference_cycles() if cfg.gait_weight > 0 else None
-    return [episode_cost(run_episode(params, cfg.env_id, cfg.env_kwargs, cfg.episode_s, ph), cfg, ph, ref)
+    return [episode_cost(run_episode(params, cfg.env_id, cfg.env_kwargs, cfg.episode_s, ph, cfg.excitation_noise,
+                                     cfg.seed), cfg, ph, ref)
             for ph in (cfg.phases if phases is None else phases)]
 
 

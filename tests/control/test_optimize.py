@@ -112,6 +112,7 @@ def test_gait_terms_against_a_flat_reference():
     (dict(popsize=1), "popsize must be >= 2"), (dict(workers=0), "workers must be an integer >= 1"),
     (dict(sigma0=0), "sigma0 must be > 0"), (dict(phases=()), "at least one starting phase"),
     (dict(env="Hopper"), "--env must be"), (dict(speed_weight=-1), "speed_weight must be finite and >= 0"),
+    (dict(excitation_noise=0.6), "excitation_noise must be in"), (dict(excitation_noise=-0.01), "excitation_noise"),
 ])
 def test_config_errors(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -191,6 +192,34 @@ def test_generation_phases_jitter_is_seeded_per_generation():
         assert min(abs(ph - base), 1 - abs(ph - base)) <= 0.05      # within the jitter, wrapped around the cycle
     with pytest.raises(ValueError, match="phase_jitter must be in"):
         OptimizeConfig(**TINY, phase_jitter=0.7)
+
+
+def test_excitation_noise_is_one_seeded_draw_per_start():
+    from musclewalk.control.optimize import excitation_noise
+
+    a = excitation_noise(0.01, 3, 0.25, 50, 22)
+    assert a.shape == (50, 22)
+    np.testing.assert_array_equal(a, excitation_noise(0.01, 3, 0.25, 50, 22))   # every candidate: the same noise
+    np.testing.assert_allclose(excitation_noise(0.03, 3, 0.25, 50, 22), 3 * a)  # sd scales one standard draw
+    assert not np.allclose(a, excitation_noise(0.01, 3, 0.26, 50, 22))          # another start, another draw
+    assert not np.allclose(a, excitation_noise(0.01, 4, 0.25, 50, 22))          # another seed, another draw
+    assert abs(float(np.std(excitation_noise(0.02, 0, 0.5, 2000, 22))) - 0.02) < 0.001
+    np.testing.assert_array_equal(excitation_noise(0.0, 3, 0.25, 5, 22), np.zeros((5, 22)))
+
+
+def test_excitation_noise_reaches_the_muscles():
+    """The same start with and without noise: the excitations (and so the trajectory) differ, and the noisy
+    episode is deterministic."""
+    from musclewalk.control.optimize import run_episode
+
+    p = ReflexParams.load("assets/controllers/reflex_2d_1.25_v2.json")
+    kw = dict(p.env_kwargs)
+    clean = run_episode(p, p.env_id, kw, 0.5, 0.1)
+    noisy = run_episode(p, p.env_id, kw, 0.5, 0.1, noise_sd=0.05, noise_seed=1)
+    again = run_episode(p, p.env_id, kw, 0.5, 0.1, noise_sd=0.05, noise_seed=1)
+    assert not np.allclose(clean.x, noisy.x)
+    np.testing.assert_array_equal(noisy.x, again.x)
+    np.testing.assert_array_equal(noisy.effort, again.effort)
 
 
 def test_jittered_run_re_evaluates_its_best(tmp_path):
