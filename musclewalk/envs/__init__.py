@@ -15,6 +15,9 @@ Ids (all built from one :class:`~musclewalk.envs.config.WalkConfig`):
   cannot turn about the vertical, so torsional friction would change nothing: there is no Walk2D-v3).
 - ``musclewalk/ExoWalk2D-v0``, ``musclewalk/ExoWalk3D-v0``: an exoskeleton assists an impaired wearer that walks
   with its own controller; the action is the exo's torques (:mod:`musclewalk.exo.env`).
+- ``musclewalk/ResidualWalk3D-v0``, ``musclewalk/ResidualWalk2D-v0``: a reflex walker (``base``, default the shipped
+  3-D / 2-D one) sets the excitations and the action corrects them by up to ``scale``; the walking task is the
+  base's (:mod:`musclewalk.control.residual`).
 - ``musclewalk/Walk3D-v1``, ``musclewalk/Walk2D-v1``: musclewalk's stepping with MuJoCo's rigid-tendon muscle
   curves fitted to Thelen's (``physics="musclewalk"``).
 - ``musclewalk/Walk3D-v0``, ``musclewalk/Walk2D-v0``: the same with ``physics="mujoco"`` (the MJCF's own

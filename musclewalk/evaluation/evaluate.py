@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+import musclewalk.envs as envs
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.configs import read_json_object
 from musclewalk.envs.rollout import REWARD_TERMS, Rollout, make_run_env, record_episode
@@ -66,15 +67,17 @@ WALK_SPEED_M_S, WALK_DURATION_S = (1.0, 1.4), 10.0
 def run_label(run: RunConfig | str | os.PathLike[str]) -> str:
     """The run's variant: ``"AE"``, ``"VAE"``, ``"PCA"`` (the kind of its encoder, ``RUN/encoder``) or ``"PPO"``
     (raw observations), followed by its reward where that is not imitation (``"AMP"``, ``"AE-AMP"``,
-    ``"PPO (goal only)"``). ``run``: a run folder's typed config, or the folder
+    ``"PPO (goal only)"``), with ``" residual"`` on a residual task (``"PPO residual"``, ``musclewalk/ResidualWalk*``).
+    ``run``: a run folder's typed config, or the folder
     (:func:`musclewalk.envs.run_folder.read_run_config`)."""
     config = run if isinstance(run, RunConfig) else read_run_config(run)
     label = "PPO" if config.encoder is None else config.encoder.kind.upper()
+    residual = " residual" if config.env_id in envs.RESIDUAL_ENV_IDS else ""
     if config.reward == "amp":
-        return "AMP" if label == "PPO" else f"{label}-AMP"
+        return ("AMP" if label == "PPO" else f"{label}-AMP") + residual
     if config.reward == "goal":
-        return f"{label} (goal only)"
-    return label
+        return f"{label}{residual} (goal only)"
+    return label + residual
 
 
 def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:

@@ -86,6 +86,8 @@ def test_run_labels(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> None:
     assert run_label(dataclasses.replace(raw, reward="amp")) == "AMP"
     assert run_label(dataclasses.replace(ae, reward="amp")) == "AE-AMP"
     assert run_label(dataclasses.replace(raw, reward="goal")) == "PPO (goal only)"
+    res = dataclasses.replace(raw, env_id="musclewalk/ResidualWalk2D-v0")
+    assert run_label(res) == "PPO residual" and run_label(dataclasses.replace(res, reward="amp")) == "AMP residual"
     # the run's own copy, never the artifact its config records: without the copy, an error naming it
     moved = Path(shutil.copytree(tiny_run_ae, tmp_path / "ae"))
     shutil.rmtree(moved / "encoder")
