@@ -137,6 +137,9 @@ class OptimizeConfig:
     lean_free: float = field(default=0.1, metadata={"help": "trunk lean (rad) that costs nothing"})
     gait_weight: float = field(default=0.0, metadata={
         "help": "cost per deg of hip / knee / ankle gait-cycle RMSE against the reference (0: off)"})
+    clock_weight: float = field(default=0.0, metadata={
+        "help": "cost per deg of hip / knee / ankle RMSE against the reference on the episode's own clock (from its "
+                "start phase, as act evaluate's cumulative RMSE: charges cadence and phase drift; 0: off)"})
     stance_weight: float = field(default=0.0, metadata={
         "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
     drift_weight: float = field(default=0.0, metadata={
@@ -169,7 +172,8 @@ class OptimizeConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
-                     "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist"):
+                     "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist",
+                     "clock_weight"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -273,6 +277,7 @@ class EpisodeResult:
     drift: float = 0.0
     yaw: float = 0.0
     flat_fraction: float = float("nan")
+    clock_rmse: float = float("nan")
 
 
 #: A sphere counts as loaded above this normal force (N).
@@ -330,6 +335,22 @@ def gait_terms(rec: EpisodeRecord, reference: dict[str, FloatArray] | None) -> t
     return (float(np.mean(errs)) if errs else float("nan")), float(np.mean(sfs))
 
 
+def clock_rmse(rec: EpisodeRecord, phase: float, reference: Any) -> float:
+    """RMSE (deg) of the GAIT_JOINTS of both legs against ``reference`` (a
+    :class:`~musclewalk.motion.reference.ReferenceMotion`) on the episode's own clock: step ``k`` (after ``k``
+    control steps, k = 1..n) against the reference at phase ``phase + k dt / cycle_duration``, mean over the 6
+    joints; NaN for an episode without steps. This is how ``act evaluate`` measures a policy's tracking, so a
+    walker whose cadence differs from the reference's drifts out of phase and pays for it."""
+    n = len(next(iter(rec.joints.values()))) if rec.joints else 0
+    if n == 0:
+        return float("nan")
+    ph = phase + np.arange(1, n + 1) * rec.dt / reference.cycle_duration
+    pos, _ = reference.sample(ph)
+    errs = [float(np.sqrt(np.mean((rec.joints[f"{j}_{s}"] - pos[:, reference.index(f"{j}_{s}")]) ** 2)))
+            for j in GAIT_JOINTS for s in "rl"]
+    return float(np.rad2deg(np.mean(errs)))
+
+
 def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
                  reference: dict[str, FloatArray] | None = None) -> EpisodeResult:
     """The cost of one episode (module docstring); pure. ``reference``: see :func:`gait_terms` (needed only
@@ -349,6 +370,9 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     if cfg.flat_weight > 0:
         cost += cfg.flat_weight * abs((0.0 if math.isnan(flat) else flat) - TARGET_FLAT)
     g_rmse, sf = float("nan"), float("nan")
+    c_rmse = clock_rmse(rec, phase, reference_motion(cfg.reference)) if cfg.clock_weight > 0 else float("nan")
+    if cfg.clock_weight > 0:
+        cost += cfg.clock_weight * (NO_CYCLE_RMSE if math.isnan(c_rmse) else c_rmse)
     fell = bool(rec.fell or rec.unstable)
     if fell and cfg.fall_survival_only:
         cost = cfg.fall_weight * (1.2 - survived) + cfg.speed_weight * abs(speed - cfg.speed)
@@ -360,18 +384,26 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
     return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
-                         drift, yaw, flat)
+                         drift, yaw, flat, c_rmse)
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}
+_MOTIONS: dict[str, Any] = {}
+
+
+def reference_motion(name: str = "overground") -> Any:
+    """The :class:`~musclewalk.motion.reference.ReferenceMotion` ``name`` (``load_reference``; cached per process)."""
+    if name not in _MOTIONS:
+        from musclewalk.envs.walk import load_reference
+
+        _MOTIONS[name] = load_reference(name)
+    return _MOTIONS[name]
 
 
 def reference_cycles(name: str = "overground") -> dict[str, FloatArray]:
     """``{joint: (101,) deg}`` the reference's right-leg mean cycle of GAIT_JOINTS (cached per process)."""
     if name not in _REFERENCES:
-        from musclewalk.envs.walk import load_reference
-
-        ref = load_reference(name)
+        ref = reference_motion(name)
         pos, _ = ref.sample(np.linspace(0.0, 1.0, 101))
         _REFERENCES[name] = {j: np.rad2deg(pos[:, ref.index(f"{j}_r")]) for j in GAIT_JOINTS}
     return _REFERENCES[name]

@@ -194,6 +194,32 @@ def test_generation_phases_jitter_is_seeded_per_generation():
         OptimizeConfig(**TINY, phase_jitter=0.7)
 
 
+def test_clock_rmse_by_hand():
+    """Joints that follow the reference on the episode's clock cost 0; a constant 0.1 rad offset 5.73 deg; the
+    reference played 5 % fast drifts out of phase; the term enters the cost with its weight."""
+    from musclewalk.control.optimize import clock_rmse, reference_motion
+
+    ref = reference_motion("overground")
+    n, dt, phase = 600, 0.01, 0.3
+    names = [f"{j}_{s}" for j in ("hip_flexion", "knee_angle", "ankle_angle") for s in "rl"]
+
+    def rec_following(rate, offset=0.0):
+        pos, _ = ref.sample(phase + rate * np.arange(1, n + 1) * dt / ref.cycle_duration)
+        joints = {c: pos[:, ref.index(c)] + offset for c in names}
+        base = record(n=n, dt=dt)
+        return EpisodeRecord(dt, 6.0, False, base.x, base.lean, base.effort, base.grf_r, base.grf_l, False, joints)
+
+    assert clock_rmse(rec_following(1.0), phase, ref) == pytest.approx(0.0, abs=1e-9)
+    assert clock_rmse(rec_following(1.0, 0.1), phase, ref) == pytest.approx(math.degrees(0.1), rel=1e-9)
+    assert clock_rmse(rec_following(1.05), phase, ref) > 5.0
+    on = OptimizeConfig(clock_weight=2.0, symmetry_weight=0, effort_weight=0, speed=1.0, lean_weight=0)
+    off = OptimizeConfig(symmetry_weight=0, effort_weight=0, speed=1.0, lean_weight=0)
+    r = rec_following(1.0, 0.1)
+    res = episode_cost(r, on, phase)
+    assert res.clock_rmse == pytest.approx(math.degrees(0.1), rel=1e-9)
+    assert res.cost - episode_cost(r, off, phase).cost == pytest.approx(2.0 * math.degrees(0.1), rel=1e-9)
+
+
 def test_excitation_noise_is_one_seeded_draw_per_start():
     from musclewalk.control.optimize import excitation_noise
 
