@@ -1,0 +1,69 @@
+"""A reflex parameter file measured with ``act evaluate``'s protocol, so a walker and the agents cloned from it
+are compared on the same numbers (issue 13).
+
+Episodes start from ``reset(seed=s)`` for s = 0..N-1 (``init="reference"``: a random reference phase per seed),
+run to the env's 1000-step (10 s) limit or a fall, and are measured by
+:func:`musclewalk.evaluation.evaluate.episode_metrics`: cumulative RMSE (deg, 11 rotational DoF in 3-D, 6 in 2-D,
+against the reference on the env's clock), speed, stance fraction and step symmetry per episode. Prints one row
+per episode and the means.
+
+    python benchmarks/reflex_on_ppo_protocol.py assets/controllers/reflex_2d_1.25_v2_clock.json [--episodes 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from musclewalk.control.params import ReflexParams, controller_file
+from musclewalk.control.reflex import ReflexController
+from musclewalk.envs.rollout import record_episode
+from musclewalk.evaluation.evaluate import episode_metrics
+
+
+class _Episode:
+    """The controller as ``record_episode``'s policy: started on the env at the first observation (the env has
+    just been reset by ``record_episode``)."""
+
+    def __init__(self, ctrl: ReflexController, env: Any) -> None:
+        self.ctrl, self.env, self.started = ctrl, env, False
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if not self.started:
+            self.ctrl.reset(self.env)
+            self.started = True
+        return self.ctrl.act(obs)
+
+
+def evaluate(path: str, episodes: int) -> list[dict[str, Any]]:
+    """Per-episode metrics of the reflex walker ``path`` on seeds 0..episodes-1."""
+    params = ReflexParams.load(controller_file(path))
+    ctrl = ReflexController(params, env_kwargs={**params.env_kwargs, "init": "reference"})
+    env = ctrl.make_env(1000)
+    rows = [episode_metrics(record_episode(env, _Episode(ctrl, env), seed=seed)) for seed in range(episodes)]
+    env.close()
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("params")
+    ap.add_argument("--episodes", type=int, default=10)
+    a = ap.parse_args()
+    rows = evaluate(a.params, a.episodes)
+    print(f"{a.params}: act evaluate's protocol, seeds 0-{a.episodes - 1}")
+    print("| seed | steps | speed (m/s) | cumulative RMSE (deg) | stance r / l | step symmetry index |")
+    print("|---|---|---|---|---|---|")
+    for s, m in enumerate(rows):
+        print(f"| {s} | {m['steps']} | {m['speed_m_s']:.2f} | {m['cumulative_rmse_deg']:.1f} | "
+              f"{m['stance_fraction_r']:.2f} / {m['stance_fraction_l']:.2f} | {m['step_symmetry_index']:.3f} |")
+    walks = sum(bool(m["walks_10s"]) for m in rows)
+    sym = sum(m["step_symmetry_index"] < 0.1 for m in rows)
+    print(f"walks 10 s at 1.2 +- 0.2 m/s: {walks} / {len(rows)}; mean cumulative RMSE "
+          f"{np.mean([m['cumulative_rmse_deg'] for m in rows]):.1f} deg; symmetry index < 0.1 in {sym} / {len(rows)}")
+
+
+if __name__ == "__main__":
+    main()
