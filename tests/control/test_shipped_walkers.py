@@ -35,3 +35,18 @@ def test_footflat_walker_stands_on_heel_and_toes():
         p = ReflexParams.load(CONTROLLERS / name)
         flat[name] = flat_fraction(run_episode(p, p.env_id, p.env_kwargs, 6.0, 0.0))
     assert flat["reflex_2d_1.25_v2_footflat.json"] > 0.3 > 0.15 > flat["reflex_2d_1.25_v2.json"]
+
+
+def test_clock_walker_keeps_the_reference_clock():
+    """The clock retune's point: over 10 s its hip / knee / ankle RMSE against the reference on the episode's
+    clock is ~14 deg where the foot-flat walker it started from drifts out of phase (~22 deg)."""
+    from musclewalk.control.optimize import clock_rmse, reference_motion
+
+    ref = reference_motion()
+    rmse = {}
+    for name in ("reflex_2d_1.25_v2_clock.json", "reflex_2d_1.25_v2_footflat.json"):
+        p = ReflexParams.load(CONTROLLERS / name)
+        rec = run_episode(p, p.env_id, p.env_kwargs, 10.0, 0.2)
+        assert not rec.fell and 1.1 < (rec.x[-1] - rec.x[0]) / rec.duration < 1.35, name
+        rmse[name] = clock_rmse(rec, 0.2, ref)
+    assert rmse["reflex_2d_1.25_v2_clock.json"] < 16.0 < 20.0 < rmse["reflex_2d_1.25_v2_footflat.json"]
