@@ -149,7 +149,6 @@ class ResidualWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.action_space = spaces.Box(-1.0, 1.0, (nu,), np.float32)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.observation_layout.size,), np.float32)
         self._nw = walk_layout.size
-        self._walk_obs = np.zeros(self._nw, dtype=np.float32)
         self._u_base = np.zeros(nu)
 
     # -- what evaluation reads of a walking env ---------------------------------------------------------
@@ -208,7 +207,6 @@ class ResidualWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     def _observe(self, walk_obs: NDArray[np.float32]) -> NDArray[np.float32]:
         """Ask the base for the coming step's excitations (once per step: it advances its state machine) and
         build the observation."""
-        self._walk_obs = walk_obs
         self._u_base = np.asarray(self.base.act(walk_obs), dtype=np.float64)
         if not self.config.observe_base:
             return walk_obs.copy()
