@@ -36,6 +36,7 @@ from musclewalk.control.params import ReflexParams, controller_file
 from musclewalk.control.reflex import ReflexController
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
+from musclewalk.envs.task_view import WalkTaskView
 
 FloatArray = NDArray[np.float64]
 
@@ -107,7 +108,7 @@ def residual_layout(walk: ObservationLayout, muscles: tuple[str, ...]) -> Observ
     return ObservationLayout((*walk.blocks, block))
 
 
-class ResidualWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class ResidualWalkEnv(WalkTaskView, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Walk with a reflex controller and a learned correction of its excitations (module docstring).
 
     ## Action
@@ -151,27 +152,6 @@ class ResidualWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._nw = walk_layout.size
         self._u_base = np.zeros(nu)
 
-    # -- what evaluation reads of a walking env ---------------------------------------------------------
-    @property
-    def physics(self) -> Any:
-        return self.walk.physics
-
-    @property
-    def reference(self) -> Any:
-        return self.walk.reference
-
-    @property
-    def dt(self) -> float:
-        return self.walk.dt
-
-    @property
-    def tracked_coordinates(self) -> tuple[str, ...]:
-        return self.walk.tracked_coordinates
-
-    @property
-    def muscles(self) -> tuple[str, ...]:
-        return self.walk.muscles
-
     @property
     def base_excitation(self) -> FloatArray:
         """The base controller's excitations for the coming step (shape ``(nu,)``, a copy)."""
@@ -197,12 +177,6 @@ class ResidualWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         obs, reward, terminated, truncated, info = self.walk.step(u)
         info["residual"] = residual
         return self._observe(obs), reward, terminated, truncated, info
-
-    def render(self) -> NDArray[np.uint8] | None:
-        return self.walk.render()
-
-    def close(self) -> None:
-        self.walk.close()
 
     def _observe(self, walk_obs: NDArray[np.float32]) -> NDArray[np.float32]:
         """Ask the base for the coming step's excitations (once per step: it advances its state machine) and

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from musclewalk.configs import check_finite_nonnegative, reject_unknown_keys
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
+from musclewalk.envs.task_view import WalkTaskView
 from musclewalk.envs.walk import WalkEnv
 from musclewalk.exo.rewards import StepTimer, joint_power, participation_reward, torque_cost, total_exo_reward
 from musclewalk.exo.wearer import healthy_effort, make_wearer, split_wearer, wearer_env_defaults
@@ -109,7 +110,7 @@ def exo_layout(wearer: ObservationLayout, coordinates: tuple[str, ...]) -> Obser
     return ObservationLayout((*wearer.blocks, *blocks))
 
 
-class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
+class ExoWalkEnv(WalkTaskView, gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     """Assist an impaired muscle-driven wearer with an exoskeleton (``musclewalk/ExoWalk2D-v0``, ``ExoWalk3D-v0``).
 
     ## The wearer
@@ -201,27 +202,6 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._grf_y = (WL.index("foot_r_force", "y"), WL.index("foot_l_force", "y"))
         self.steps = StepTimer()
 
-    # -- what evaluation reads of a walking env ---------------------------------------------------------
-    @property
-    def physics(self) -> Any:
-        return self.walk.physics
-
-    @property
-    def reference(self) -> Any:
-        return self.walk.reference
-
-    @property
-    def dt(self) -> float:
-        return self.walk.dt
-
-    @property
-    def tracked_coordinates(self) -> tuple[str, ...]:
-        return self.walk.tracked_coordinates
-
-    @property
-    def muscles(self) -> tuple[str, ...]:
-        return self.walk.muscles
-
     def joint_speeds(self) -> FloatArray:
         """Speeds of the driven coordinates (rad/s), shape ``(n,)``, device order."""
         return self.walk.physics.data.qvel[self._dofs].copy()
@@ -280,12 +260,6 @@ class ExoWalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                      "style": style, "participation": part,
                      "torque": tq, "exo_power_positive": pos, "exo_power_negative": neg})
         return out, reward, terminated, truncated, info
-
-    def render(self) -> NDArray[np.uint8] | None:
-        return self.walk.render()
-
-    def close(self) -> None:
-        self.walk.close()
 
     def _observation(self, wearer_obs: NDArray[np.float32]) -> NDArray[np.float32]:
         out, nw, k = self._obs, self._nw, len(self._dofs)
