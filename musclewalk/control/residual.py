@@ -36,7 +36,7 @@ from musclewalk.control.params import ReflexParams, controller_file
 from musclewalk.control.reflex import ReflexController
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
-from musclewalk.envs.task_view import WalkTaskView
+from musclewalk.envs.task_view import WalkTaskView, checked_action
 
 FloatArray = NDArray[np.float64]
 
@@ -148,6 +148,7 @@ class ResidualWalkEnv(WalkTaskView, gym.Env[NDArray[np.float32], NDArray[np.floa
         self.observation_structure = self.observation_layout.structure()
         nu = len(self.walk.muscles)
         self.action_space = spaces.Box(-1.0, 1.0, (nu,), np.float32)
+        self._action_shape = (nu,)
         self.observation_space = spaces.Box(-np.inf, np.inf, (self.observation_layout.size,), np.float32)
         self._nw = walk_layout.size
         self._u_base = np.zeros(nu)
@@ -166,12 +167,7 @@ class ResidualWalkEnv(WalkTaskView, gym.Env[NDArray[np.float32], NDArray[np.floa
         return self._observe(obs), info
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape} (one correction per muscle), "
-                             f"got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action contains NaN or inf at {np.flatnonzero(~np.isfinite(a)).tolist()}")
+        a = checked_action(action, self._action_shape, "one correction per muscle")
         u = residual_excitation(self._u_base, a, self.config.scale)
         residual = float(np.mean(np.abs(u - self._u_base)))
         obs, reward, terminated, truncated, info = self.walk.step(u)

@@ -15,6 +15,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 
+def checked_action(action: Any, shape: tuple[int, ...], meaning: str) -> NDArray[np.float64]:
+    """``action`` as a float64 array of ``shape``, else a ValueError naming what each entry is (``meaning``, e.g.
+    "one correction per muscle") or where it holds NaN or inf."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != shape:
+        raise ValueError(f"action must have shape {shape} ({meaning}), got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action contains NaN or inf at {np.flatnonzero(~np.isfinite(a)).tolist()}")
+    return a
+
+
 class WalkTaskView:
     """Mixin: the read-outs of ``self.walk`` (a :class:`~musclewalk.envs.walk.WalkEnv`), its ``render`` and
     ``close``."""

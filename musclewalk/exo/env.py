@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from musclewalk.configs import check_finite_nonnegative, reject_unknown_keys
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
-from musclewalk.envs.task_view import WalkTaskView
+from musclewalk.envs.task_view import WalkTaskView, checked_action
 from musclewalk.envs.walk import WalkEnv
 from musclewalk.exo.rewards import StepTimer, joint_power, participation_reward, torque_cost, total_exo_reward
 from musclewalk.exo.wearer import healthy_effort, make_wearer, split_wearer, wearer_env_defaults
@@ -222,12 +222,7 @@ class ExoWalkEnv(WalkTaskView, gym.Env[NDArray[np.float32], NDArray[np.float32]]
         return self._observation(obs), info
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
-            raise ValueError(f"action must have shape {self.action_space.shape} (one torque per driven coordinate "
-                             f"{self.device.coordinates}), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action contains NaN or inf at {np.flatnonzero(~np.isfinite(a)).tolist()}")
+        a = checked_action(action, (len(self._dofs),), f"one torque per driven coordinate {self.device.coordinates}")
         command = np.clip(a, -1.0, 1.0) * self._peak
         # between the last torque and the command, so within the limits as both are
         self.torque = rate_limited(self.torque, command, self._max_step)
