@@ -33,15 +33,18 @@ from numpy.typing import NDArray
 
 from musclewalk.configs import reject_unknown_keys
 from musclewalk.control.params import ReflexParams, controller_file
-from musclewalk.control.reflex import ReflexController
+from musclewalk.control.reflex import MUSCLE_GROUPS, SIDES, ReflexController
 from musclewalk.envs.config import WalkConfig
 from musclewalk.envs.layout import Block, ObservationLayout
 from musclewalk.envs.task_view import WalkTaskView, checked_action
+from musclewalk.envs.walk import WalkEnv
 
 FloatArray = NDArray[np.float64]
 
 #: Name of the observation block holding the base controller's excitations (``observe_base``).
 BASE_BLOCK = "base_excitation"
+#: Its size: one excitation per muscle the reflex controller drives (gait14dof22musc's 22).
+BASE_SIZE = len(MUSCLE_GROUPS) * len(SIDES)
 
 
 @dataclass(frozen=True)
@@ -127,13 +130,10 @@ class ResidualWalkEnv(WalkTaskView, gym.Env[NDArray[np.float32], NDArray[np.floa
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 100}
     #: The info terms training logs (TensorBoard ``reward_terms/<name>``, Monitor ``ep_<name>``).
-    LOGGED_TERMS: tuple[str, ...] = ("reward_imitation", "reward_goal", "reward_effort", "imitation", "goal",
-                                     "effort", "mse_pos", "mse_vel", "residual", "sim_unstable")
+    LOGGED_TERMS: tuple[str, ...] = (*WalkEnv.LOGGED_TERMS, "residual")
 
     def __init__(self, config: ResidualConfig | None = None, render_mode: str | None = None,
                  **kwargs: Any) -> None:
-        from musclewalk.envs.walk import WalkEnv
-
         if config is not None and kwargs:
             raise TypeError("pass either a ResidualConfig or keyword fields, not both")
         self.config = cfg = config if config is not None else ResidualConfig.from_kwargs(**kwargs)

@@ -346,7 +346,7 @@ def passthrough_size(env_id: str, env_kwargs: Mapping[str, Any]) -> int:
     """How many trailing observation entries a frozen encoder leaves unencoded (joined to its code): the phase
     block (:data:`PHASE_SIZE`, with ``phase_observation``), on an exoskeleton task its 3 device blocks (joint
     positions, speeds and torques: 3 entries per driven coordinate), and on a residual task the base
-    controller's excitations (:data:`RESIDUAL_BASE_SIZE`, with ``observe_base``)."""
+    controller's excitations (:data:`musclewalk.control.residual.BASE_SIZE`, with ``observe_base``)."""
     n = PHASE_SIZE if env_kwargs.get("phase_observation", False) else 0
     import musclewalk.envs as envs
 
@@ -356,12 +356,10 @@ def passthrough_size(env_id: str, env_kwargs: Mapping[str, Any]) -> int:
 
         n += 3 * len(load_device(str(env_kwargs.get("device", ExoConfig.device))).joints)
     if env_id in envs.RESIDUAL_ENV_IDS and env_kwargs.get("observe_base", True):
-        n += RESIDUAL_BASE_SIZE
+        from musclewalk.control.residual import BASE_SIZE
+
+        n += BASE_SIZE
     return n
-
-
-#: Size of a residual task's ``base_excitation`` block (one per muscle of gait14dof22musc).
-RESIDUAL_BASE_SIZE = 22
 
 
 #: Size of the env's ``phase`` block (``WalkConfig.phase_observation``): sin and cos.
