@@ -370,8 +370,9 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     if cfg.flat_weight > 0:
         cost += cfg.flat_weight * abs((0.0 if math.isnan(flat) else flat) - TARGET_FLAT)
     g_rmse, sf = float("nan"), float("nan")
-    c_rmse = clock_rmse(rec, phase, reference_motion(cfg.reference)) if cfg.clock_weight > 0 else float("nan")
+    c_rmse = float("nan")
     if cfg.clock_weight > 0:
+        c_rmse = clock_rmse(rec, phase, reference_motion(cfg.reference))
         cost += cfg.clock_weight * (NO_CYCLE_RMSE if math.isnan(c_rmse) else c_rmse)
     fell = bool(rec.fell or rec.unstable)
     if fell and cfg.fall_survival_only:
