@@ -23,26 +23,15 @@ from musclewalk.envs.rollout import record_episode
 from musclewalk.evaluation.evaluate import episode_metrics
 
 
-class _Episode:
-    """The controller as ``record_episode``'s policy: started on the env at the first observation (the env has
-    just been reset by ``record_episode``)."""
-
-    def __init__(self, ctrl: ReflexController, env: Any) -> None:
-        self.ctrl, self.env, self.started = ctrl, env, False
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        if not self.started:
-            self.ctrl.reset(self.env)
-            self.started = True
-        return self.ctrl.act(obs)
-
-
 def evaluate(path: str, episodes: int) -> list[dict[str, Any]]:
     """Per-episode metrics of the reflex walker ``path`` on seeds 0..episodes-1."""
     params = ReflexParams.load(controller_file(path))
     ctrl = ReflexController(params, env_kwargs={**params.env_kwargs, "init": "reference"})
     env = ctrl.make_env(1000)
-    rows = [episode_metrics(record_episode(env, _Episode(ctrl, env), seed=seed)) for seed in range(episodes)]
+    rows = []
+    for seed in range(episodes):
+        ctrl.reset(env)  # binds and clears the state machine; it starts at the first act (as control.gait.record)
+        rows.append(episode_metrics(record_episode(env, ctrl.act, seed=seed)))
     env.close()
     return rows
 
