@@ -15,6 +15,12 @@ the physics blows up is not stored).
 
 Reproducible and resumable: episode ``e`` resets the env with seed ``SeedSequence([seed, e])`` and gives the
 policy ``default_rng([seed, e, 1])``, so a shard's content depends only on the config and its episode range.
+
+Perturbed behaviour (``action_noise_max > 0``): episode ``e`` draws one noise level ``sd ~ U(0, action_noise_max)``
+and then adds ``N(0, sd^2)`` to every entry of every action, clipped to the action space, both from
+``default_rng([seed, e, 2])``. The dataset then holds the walker's recoveries and falls as well as its clean
+walk: the states a learner cloned from it visits (DART, Laskey et al. 2017), which an encoder fitted on the clean
+walk alone maps far off its code manifold.
 Shards are written to a temporary file and renamed into place, dataset.json likewise after every shard; a
 re-run with the same config skips the shards already present (a different config is refused, naming the
 field) and removes temporary files an interrupted run left. Nothing half-written is ever under a final name.
@@ -77,6 +83,9 @@ class CollectConfig:
     reference_ridge: float = field(default=1e3, metadata={"help": "reference policy: ridge weight ((N m)^2)"})
     reference_baseline: float = field(default=0.05, metadata={"help": "reference policy: baseline excitation"})
     sb3_deterministic: bool = field(default=True, metadata={"help": "sb3 policy: act with the distribution mode"})
+    action_noise_max: float = field(default=0.0, metadata={
+        "help": "perturb the behaviour: each episode draws sd ~ U(0, this) and adds N(0, sd^2) to every action "
+                "entry (env action units: excitations), clipped to the action space; 0: none"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar"})
 
     def __post_init__(self) -> None:
@@ -88,6 +97,8 @@ class CollectConfig:
         if not (self.policy in ("random", "reference") or self.policy.startswith(("sb3:", "reflex:"))):
             raise ValueError(f"policy must be 'random', 'reference', 'sb3:RUN_DIR' or 'reflex:PARAMS.json', "
                              f"got {self.policy!r}")
+        if not (np.isfinite(self.action_noise_max) and self.action_noise_max >= 0.0):
+            raise ValueError(f"action_noise_max must be a finite number >= 0, got {self.action_noise_max!r}")
         if not 0.0 <= self.random_low <= self.random_high <= 1.0:
             raise ValueError(f"random_low and random_high must satisfy 0 <= random_low <= random_high <= 1, got "
                              f"random_low={self.random_low!r}, random_high={self.random_high!r}")
@@ -120,6 +131,34 @@ def episode_seeds(seed: int, episode: int) -> tuple[int, np.random.Generator]:
 
 
 @dataclass(frozen=True)
+class ActionNoise:
+    """Gaussian perturbation of one episode's actions: ``clip(a + N(0, sd^2), low, high)`` entry-wise.
+
+    Attributes:
+        sd: the noise standard deviation (env action units).
+        rng: the generator of the draws.
+    """
+
+    sd: float
+    rng: np.random.Generator
+
+    @classmethod
+    def for_episode(cls, seed: int, episode: int, sd_max: float) -> ActionNoise | None:
+        """The episode's perturbation (level ``U(0, sd_max)``, draws from ``default_rng([seed, episode, 2])``),
+        or None when ``sd_max`` is 0."""
+        if sd_max <= 0.0:
+            return None
+        rng = np.random.default_rng([seed, episode, 2])
+        return cls(float(rng.uniform(0.0, sd_max)), rng)
+
+    def apply(self, action: NDArray[np.floating], low: NDArray[np.floating], high: NDArray[np.floating]
+              ) -> NDArray[np.float32]:
+        """``action`` (shape ``(A,)``) perturbed and clipped to ``[low, high]``, float32."""
+        a = np.asarray(action, dtype=np.float64)
+        return np.clip(a + self.rng.normal(0.0, self.sd, a.shape), low, high).astype(np.float32)
+
+
+@dataclass(frozen=True)
 class Episode:
     """One rollout: observations ``(T + 1, I)`` float32 and how it ended."""
 
@@ -130,14 +169,20 @@ class Episode:
     sim_unstable: bool
 
 
-def rollout(env: Any, policy: Any, env_seed: int, rng: np.random.Generator) -> Episode:
-    """Run one episode of ``policy`` in ``env`` from ``env.reset(seed=env_seed)``."""
+def rollout(env: Any, policy: Any, env_seed: int, rng: np.random.Generator,
+            noise: ActionNoise | None = None) -> Episode:
+    """Run one episode of ``policy`` in ``env`` from ``env.reset(seed=env_seed)``, its actions perturbed by
+    ``noise`` where given (the policy still sees every observation it leads to)."""
     obs, _ = env.reset(seed=env_seed)
     policy.reset(env, rng)
     rows = [obs.copy()]
     terminated = truncated = unstable = False
+    low, high = env.action_space.low, env.action_space.high
     while not (terminated or truncated):
-        obs, _, terminated, truncated, info = env.step(policy.act(obs))
+        action = policy.act(obs)
+        if noise is not None:
+            action = noise.apply(action, low, high)
+        obs, _, terminated, truncated, info = env.step(action)
         unstable = bool(info.get("sim_unstable", False))
         if not unstable:
             rows.append(obs.copy())
@@ -269,7 +314,7 @@ def collect(cfg: CollectConfig, out: str | os.PathLike[str],
                             "rows": "step 0 is the reset observation, step k the one after k actions"},
             "policy": policy.describe(),
             "seeding": "episode e: env.reset(seed=SeedSequence([seed, e]).generate_state(1)[0]), "
-                       "policy rng default_rng([seed, e, 1])",
+                       "policy rng default_rng([seed, e, 1]), action noise default_rng([seed, e, 2])",
             "versions": _versions(),
             "created_at": (old_meta or {}).get("created_at")
             or _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
@@ -291,7 +336,8 @@ def collect(cfg: CollectConfig, out: str | os.PathLike[str],
                 episodes = []
                 for e in r:
                     env_seed, rng = episode_seeds(cfg.seed, e)
-                    episodes.append(rollout(env, policy, env_seed, rng))
+                    noise = ActionNoise.for_episode(cfg.seed, e, cfg.action_noise_max)
+                    episodes.append(rollout(env, policy, env_seed, rng, noise))
                     bar.update(1)
                 atomic_write_bytes(shard_path(out, s), _shard_bytes(episodes, r.start))
                 written += 1

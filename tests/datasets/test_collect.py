@@ -107,3 +107,70 @@ def test_walk2d_and_sb3_policy(tmp_path):
     ds = load_dataset(tmp_path / "ds")
     assert ds.env_id == "musclewalk/Walk2D-v1" and ds.meta["policy"]["kind"] == "sb3"
     assert ds.meta["env"]["kwargs"] == {"init": "reference"} and ds.observations.shape[1] == 296
+
+
+# -- perturbed behaviour (action_noise_max) -----------------------------------------------------------------
+def test_action_noise_level_and_draws_are_per_episode_and_reproducible():
+    from musclewalk.datasets.collect import ActionNoise
+
+    assert ActionNoise.for_episode(0, 3, 0.0) is None
+    a, b = ActionNoise.for_episode(0, 3, 0.1), ActionNoise.for_episode(0, 3, 0.1)
+    assert a is not None and b is not None and 0.0 <= a.sd <= 0.1 and a.sd == b.sd
+    # the level is U(0, sd_max): its first draw from default_rng([seed, episode, 2]), as the docstring says
+    assert a.sd == pytest.approx(0.1 * np.random.default_rng([0, 3, 2]).uniform())
+    zeros, lo, hi = np.zeros(20000), np.full(20000, -np.inf), np.full(20000, np.inf)
+    da, db = a.apply(zeros, lo, hi), b.apply(zeros, lo, hi)
+    assert np.array_equal(da, db) and da.dtype == np.float32
+    assert abs(float(da.mean())) < 4 * a.sd / np.sqrt(20000) and float(da.std()) == pytest.approx(a.sd, rel=0.03)
+    other = ActionNoise.for_episode(0, 4, 0.1)
+    assert other is not None and other.sd != a.sd
+    clipped = ActionNoise(0.5, np.random.default_rng(0)).apply(np.full(1000, 0.99), np.zeros(1000), np.ones(1000))
+    assert clipped.min() >= 0.0 and clipped.max() <= 1.0 and (clipped == 1.0).sum() > 300
+
+
+def test_rollout_sends_the_perturbed_actions_to_the_env():
+    import gymnasium as gym
+
+    from musclewalk.datasets.collect import ActionNoise, rollout
+
+    class Record(gym.Wrapper):
+        def __init__(self, env):
+            super().__init__(env)
+            self.sent = []
+
+        def step(self, action):
+            self.sent.append(np.array(action, dtype=np.float64))
+            return self.env.step(action)
+
+    class Half:
+        def reset(self, env, rng):
+            pass
+
+        def act(self, obs):
+            return np.full(22, 0.5, dtype=np.float32)
+
+    env = Record(gym.make("musclewalk/Walk2D-v2", max_episode_steps=30))
+    try:
+        ep = rollout(env, Half(), 1, np.random.default_rng(0), ActionNoise(0.05, np.random.default_rng(9)))
+    finally:
+        env.close()
+    sent = np.stack(env.sent)
+    assert sent.shape == (ep.length, 22)
+    expected = np.clip(0.5 + np.random.default_rng(9).normal(0.0, 0.05, sent.shape), 0.0, 1.0)
+    np.testing.assert_allclose(sent, expected.astype(np.float32), atol=1e-7)
+
+
+def test_collect_with_action_noise_is_reproducible_and_changes_the_data(tiny_dataset, tmp_path):
+    cfg = CollectConfig(**{**TINY.__dict__, "episodes": 2, "action_noise_max": 0.2})
+    a, b = load_dataset(collect(cfg, tmp_path / "a").path), load_dataset(collect(cfg, tmp_path / "b").path)
+    assert np.array_equal(a.observations, b.observations)
+    clean = load_dataset(tiny_dataset)
+    first = clean.episode == 0
+    n = min(int(first.sum()), int((a.episode == 0).sum()))
+    assert np.array_equal(a.observations[0], clean.observations[0])  # the same reset ...
+    assert not np.allclose(a.observations[1:n], clean.observations[first][1:n])  # ... then other actions
+    assert json.loads((tmp_path / "a" / DATASET_FILE).read_text())["config"]["action_noise_max"] == 0.2
+    with pytest.raises(ValueError, match="action_noise_max"):
+        CollectConfig(action_noise_max=-0.1)
+    with pytest.raises(ValueError, match="action_noise_max"):
+        CollectConfig(action_noise_max=float("nan"))
