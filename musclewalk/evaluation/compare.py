@@ -44,12 +44,21 @@ from musclewalk.motion.gait_metrics import (
 
 FloatArray = NDArray[np.float64]
 
-#: The study's Table 4.2: cumulative RMSE (deg) over the 14 DoF.
-STUDY_CUMULATIVE_RMSE_DEG: dict[str, float] = {"VAE": 148.8, "AE": 160.0, "PPO": 171.9}
-#: The study's Tables 4.3 (summed r + l activation) and 4.4 (summed r + l fibre force, N), by label and muscle.
-#: Not transcribed yet: fill ``{"VAE": {"soleus": ...}, ...}`` from the thesis; missing entries print "n/a".
-STUDY_ACTIVATION_SUM: dict[str, dict[str, float]] = {}
-STUDY_FIBER_FORCE_SUM_N: dict[str, dict[str, float]] = {}
+# The study's figures, by label, as issue 13 quotes them from the thesis; a label the study lacks prints "n/a".
+#: Table 4.2: cumulative RMSE (deg) over the 14 DoF.
+STUDY_CUMULATIVE_RMSE_DEG: dict[str, float] = {"VAE": 148.8280, "AE": 159.9797, "PPO": 171.9396}
+#: Table 4.3: summed right + left activation, by muscle.
+STUDY_ACTIVATION_SUM: dict[str, dict[str, float]] = {
+    "AE": {"bifemsh": 0.99, "vasti": 0.69, "soleus": 0.34, "tib_ant": 1.21},
+    "VAE": {"bifemsh": 0.84, "vasti": 0.45, "soleus": 0.43, "tib_ant": 1.3}}
+#: Table 4.4: summed right + left fibre force (N), by muscle.
+STUDY_FIBER_FORCE_SUM_N: dict[str, dict[str, float]] = {
+    "AE": {"bifemsh": 688.68, "vasti": 382.27, "soleus": 147.71, "tib_ant": 665.79},
+    "VAE": {"bifemsh": 585.92, "vasti": 219.13, "soleus": 173.05, "tib_ant": 717.08}}
+#: The study's claims over PPO+IL (%): mean episode duration and mean cumulative reward.
+STUDY_GAIN_OVER_PPO_PCT: dict[str, dict[str, float]] = {
+    "mean_episode_duration": {"AE": 131.0, "VAE": 102.0, "PPO": 0.0},
+    "mean_cumulative_reward": {"AE": 23.0, "VAE": 9.0, "PPO": 0.0}}
 
 #: The gait-cycle panels of Figures 4.3 / 4.4: (coordinate without side, title).
 GAIT_PANELS: tuple[tuple[str, str], ...] = (("hip_flexion", "hip flexion"), ("hip_adduction", "hip adduction"),
@@ -325,6 +334,11 @@ def plot_fiber_forces(result: RunResult, path: Path) -> str:
 
 
 # -- tables ----------------------------------------------------------------------------------------------------
+def gain_pct(value: float, base: float) -> float:
+    """``100 (value / base - 1)``: the study's "+131 %" form; NaN where ``base`` is 0."""
+    return 100.0 * (value / base - 1.0) if base != 0 else float("nan")
+
+
 def table_rows(results: Sequence[RunResult]) -> list[dict[str, Any]]:
     """Long-format rows: table, metric, unit, run, label, value, study (study figure or None)."""
     rows: list[dict[str, Any]] = []
@@ -333,10 +347,16 @@ def table_rows(results: Sequence[RunResult]) -> list[dict[str, Any]]:
         rows.append({"table": table, "metric": metric, "unit": unit, "run": str(r.run_dir), "label": r.label,
                      "value": value, "study": study})
 
+    base = next((r.evaluation for r in results if r.extra.get("kind", r.label) == "PPO"), None)
     for r in results:
         ev, kind = r.evaluation, r.extra.get("kind", r.label)
         add("episodes", "mean_episode_duration", "s", r, ev["mean_episode_duration_s"])
         add("episodes", "mean_cumulative_reward", "1", r, ev["mean_cumulative_reward"])
+        if base is not None:  # the study's comparison: each variant against the (first) PPO+IL run
+            for metric, key in (("mean_episode_duration", "mean_episode_duration_s"),
+                                ("mean_cumulative_reward", "mean_cumulative_reward")):
+                add("episodes", f"{metric}_over_ppo", "%", r, gain_pct(ev[key], base[key]),
+                    STUDY_GAIN_OVER_PPO_PCT[metric].get(kind))
         add("4.2", "cumulative_rmse", "deg", r, ev["cumulative_rmse_deg"], STUDY_CUMULATIVE_RMSE_DEG.get(kind))
         for c, v in ev["rmse_per_dof"].items():
             add("4.2", f"rmse_{c}", ev["rmse_units"][c], r, v)
@@ -403,7 +423,10 @@ def compare_runs(runs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[
           "|---|---|---|---|"]
     md += [f"| {r.label} | `{r.run_dir}` | {r.evaluation['episodes']} | {r.evaluation['walking_episodes']} |"
            for r in results]
-    md += ["", "## Episodes", ""] + _side_by_side(rows, labels, "episodes", 2)
+    md += ["", "## Episodes", "",
+           "With a PPO (+IL, no encoder) run among them, `*_over_ppo` is each run's mean against the first one's "
+           "(%; the study's claims: AE +131 % and VAE +102 % episode duration, +23 % and +9 % cumulative reward).",
+           ""] + _side_by_side(rows, labels, "episodes", 2)
     md += ["", "## Table 4.2: tracking error against the reference", "",
            "Cumulative RMSE: the sum of the per-DoF RMSEs (deg) over the rotational free coordinates; the pelvis "
            "translations (m) are listed but not summed. Study figures: VAE 148.8, AE 160.0, PPO 171.9 deg.", ""]
@@ -412,8 +435,7 @@ def compare_runs(runs: Sequence[str | os.PathLike[str]], out: str | os.PathLike[
     md += _side_by_side(rows, labels, "4.3", 3)
     md += ["", "## Table 4.4: summed right + left fibre force (mean over time, N)", ""]
     md += _side_by_side(rows, labels, "4.4", 1)
-    if not STUDY_ACTIVATION_SUM or not STUDY_FIBER_FORCE_SUM_N:
-        md += ["", "The study's figures for Tables 4.3 and 4.4 are not transcribed into musclewalk yet (n/a)."]
+    md += ["", "The study reports Tables 4.3 and 4.4 for its AE and VAE agents only (n/a elsewhere)."]
     md += ["", "## Gait quality", "",
            "Stance fraction: share of each foot's complete gait cycles with vertical GRF above the threshold "
            f"(human walking: about {REFERENCE_STANCE_FRACTION:.0%}, in the 'study' column). Step symmetry index: "

@@ -22,14 +22,31 @@ def test_compare_two_runs(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> 
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
         assert f"({png})" in md
     assert "| PPO | study PPO | AE | study AE |" in md
-    assert "171.90" in md and "160.00" in md  # the study's Table 4.2 next to ours
+    assert "171.94" in md and "159.98" in md  # the study's Table 4.2 (issue 13: 171.9396, 159.9797)
     assert "fewer than 2 heel strikes" in md  # 0.4 s episodes: at most one cycle, the report says so
     rows = list(csv.DictReader((out / "compare.csv").open()))
     labels = {r["label"] for r in rows}
     assert labels == {"PPO", "AE"}
     cum = [r for r in rows if r["metric"] == "cumulative_rmse" and r["label"] == "AE"]
-    assert len(cum) == 1 and float(cum[0]["study"]) == 160.0 and float(cum[0]["value"]) > 0
+    assert len(cum) == 1 and float(cum[0]["study"]) == 159.9797 and float(cum[0]["value"]) > 0
     assert {r["table"] for r in rows} == {"episodes", "4.2", "4.3", "4.4", "gait"}
+    # Tables 4.3 / 4.4 carry the study's AE figures (issue 13's transcription), PPO has none
+    got = {(r["metric"], r["label"]): r["study"] for r in rows}
+    assert float(got[("activation_soleus_r+l", "AE")]) == 0.34 and got[("activation_soleus_r+l", "PPO")] == ""
+    assert float(got[("fiber_force_tib_ant_r+l", "AE")]) == 665.79
+    # the study's "+131 %" form: each run's mean episode duration against the PPO run's
+    val = {(r["metric"], r["label"]): float(r["value"]) for r in rows if r["value"] != ""}
+    dur = {lb: val[("mean_episode_duration", lb)] for lb in ("PPO", "AE")}
+    assert val[("mean_episode_duration_over_ppo", "PPO")] == 0.0
+    assert val[("mean_episode_duration_over_ppo", "AE")] == pytest.approx(100 * (dur["AE"] / dur["PPO"] - 1))
+    assert float(got[("mean_episode_duration_over_ppo", "AE")]) == 131.0
+
+
+def test_gain_pct_is_the_studys_percent_form() -> None:
+    from musclewalk.evaluation.compare import gain_pct
+
+    assert gain_pct(2.31, 1.0) == pytest.approx(131.0) and gain_pct(1.0, 1.0) == 0.0
+    assert gain_pct(0.5, 2.0) == pytest.approx(-75.0) and np.isnan(gain_pct(1.0, 0.0))
 
 
 def test_read_monitor_merges_workers(tmp_path: Path) -> None:
