@@ -172,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     from musclewalk.datasets.commands import add_see_commands
     from musclewalk.evaluation.commands import (
         add_act_evaluation_commands,
+        add_act_sweep_command,
         add_compare_command,
         add_exo_evaluate_command,
     )
@@ -184,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     act_sub = act.add_subparsers(dest="act_command", required=True)
     add_act_training_commands(act_sub)
     add_act_evaluation_commands(act_sub)
+    add_act_sweep_command(act_sub)
     add_compare_command(sub)
     control = sub.add_parser("control", help="reflex controller: CMA-ES tuning, runs, gait evaluation")
     add_control_commands(control.add_subparsers(dest="control_command", required=True))

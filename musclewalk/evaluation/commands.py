@@ -1,4 +1,5 @@
-"""``musclewalk act evaluate``, ``musclewalk act render``, ``musclewalk compare`` and ``musclewalk exo evaluate``.
+"""``musclewalk act evaluate``, ``musclewalk act render``, ``musclewalk act sweep``, ``musclewalk compare`` and
+``musclewalk exo evaluate``.
 
 Heavy packages (SB3, torch, matplotlib, mujoco) are imported inside the handlers only.
 """
@@ -39,6 +40,55 @@ def _cmd_compare(a: argparse.Namespace) -> int:
     print(path.read_text())
     print(f"report written to {path}")
     return 0
+
+
+def _cmd_sweep(a: argparse.Namespace) -> int:
+    import dataclasses
+
+    from musclewalk.evaluation.sweep_report import write_report
+    from musclewalk.training.commands import config_from_args
+    from musclewalk.training.sweep import plan_sweep, run_sweep
+
+    per_job = [f"--{k}" for k in ("encoder", "seed", "resume") if getattr(a, k, None) is not None]
+    if per_job:
+        raise ValueError(f"act sweep sets {', '.join(per_job)} per job: use --encoders and --seeds (a re-run of the "
+                         "same command resumes the sweep)")
+    if a.out is None:
+        raise ValueError("act sweep needs --out SWEEP (the folder of its runs)")
+    base = dataclasses.replace(config_from_args(a), progress_bar=False)  # several runs at once: no bars
+    encoders = [None if e.lower() == "none" else e for e in a.encoders]
+    jobs = plan_sweep(base, encoders, a.seeds)
+    print(f"act sweep: {len(jobs)} runs ({', '.join(j.name for j in jobs)}) into {a.out}, {a.workers} at a time",
+          flush=True)
+
+    def show(name: str, state: dict[str, object]) -> None:
+        print(f"{name}: {state}", flush=True)
+
+    record = run_sweep(jobs, a.out, a.workers, on_job=show)
+    failed = [j["name"] for j in record["jobs"] if j["state"] != "done"]
+    path = write_report(a.out, a.episodes)
+    print(path.read_text())
+    print(f"report written to {path}")
+    if failed:
+        print(f"act sweep: {len(failed)} run(s) failed: {', '.join(failed)} (their errors are in sweep.json)",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def add_act_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Register ``act sweep``: every ``act train`` option for the shared config, and the grid."""
+    from musclewalk.training.commands import add_train_parser
+    from musclewalk.training.sweep import __doc__ as sweep_doc
+
+    t = add_train_parser(sub, "sweep", "variants x seeds of act train in a process pool, then their report",
+                         sweep_doc, default_preset="walk")
+    t.add_argument("--encoders", nargs="+", required=True, metavar="ENCODER",
+                   help="encoder artifacts, 'none' for raw observations (PPO+IL): one variant each")
+    t.add_argument("--seeds", nargs="+", type=int, required=True, help="seeds of every variant")
+    t.add_argument("--workers", type=_positive_int, default=1, help="runs trained at once (processes)")
+    t.add_argument("--episodes", type=_positive_int, default=5, help="evaluation episodes per run for the report")
+    t.set_defaults(func=_cmd_sweep)
 
 
 def _cmd_exo_evaluate(a: argparse.Namespace) -> int:

@@ -198,7 +198,8 @@ def _learn(model: Any, config: TrainConfig, run_dir: Path, start: int, t0: float
     return TrainResult(run_dir, path, int(model.num_timesteps), start, time.perf_counter() - t0)
 
 
-def _is_run(run_dir: Path) -> bool:
+def is_run(run_dir: Path) -> bool:
+    """Whether ``run_dir`` holds a run (its config, final model or a checkpoint): one to resume, not to start."""
     return (run_dir / CONFIG_FILE).exists() or (run_dir / MODEL_FILE).exists() or bool(checkpoints(run_dir))
 
 
@@ -213,7 +214,7 @@ def _train(config: TrainConfig, run_dir: str | os.PathLike[str], restart: bool =
 
     t0 = time.perf_counter()
     run = Path(run_dir)
-    if not restart and _is_run(run):
+    if not restart and is_run(run):
         raise ValueError(f"{run} already holds a run; continue it with --resume {run} or choose another --out")
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
