@@ -20,7 +20,6 @@ first ``input_dim`` columns are encoded.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import numpy as np
@@ -49,8 +48,7 @@ def main() -> None:
     for d in a.encoders:
         enc = load_encoder(d)
         x = demos.observations[:, :enc.input_dim]
-        test = json.loads((Path(d) / "artifact.json").read_text()).get("metrics", {}).get("test", {})
-        t = float(test.get("mse_mean", float("nan")))
+        t = float(enc.metrics.get("test", {}).get("mse_mean", float("nan")))
         dm = float(enc.reconstruction_errors(x[demo_rows]).mean())
         lm = float(enc.reconstruction_errors(x[learner]).mean())
         print(f"| {Path(d).name} | {enc.kind} | {t:.4f} | {dm:.4f} | {lm:.4f} | {lm / t:.1f} |")

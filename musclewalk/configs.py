@@ -177,6 +177,17 @@ def read_npz_arrays(path: str | os.PathLike[str], names: tuple[str, ...], expect
             raise ValueError(f"{path}: array data is corrupt or truncated (expected {expected}): {exc}") from exc
 
 
+def require_same_settings(path: str | os.PathLike[str], old: Mapping[str, Any], new: Mapping[str, Any], *,
+                          field: str, existing: str, this: str) -> None:
+    """A resume must agree with what it continues: raise ValueError naming the first key of ``new`` that ``old``
+    (the settings recorded at ``path``) holds with another value, ``"PATH: FIELD 'k' is OLD in EXISTING, THIS has
+    NEW; use the same settings to resume, or another --out"``. Keys ``old`` lacks are accepted."""
+    for k, v in new.items():
+        if k in old and old[k] != v:
+            raise ValueError(f"{path}: {field} {k!r} is {old[k]!r} in {existing}, {this} has {v!r}; "
+                             f"use the same settings to resume, or another --out")
+
+
 def reject_unknown_keys(raw: Mapping[str, Any], valid: Iterable[str], what: str, source: str | None = None, *,
                         error: type[Exception] = ValueError, hint: str = "") -> None:
     """Raise ``error`` if ``raw`` has a key outside ``valid``: ``"SOURCE: unknown WHAT field(s) [...]; valid:

@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_bytes, atomic_write_json
-from musclewalk.configs import read_json_object, read_npz_arrays
+from musclewalk.configs import read_json_object, read_npz_arrays, require_same_settings
 
 DATASET_FILE = "dataset.json"
 SHARD_DIR = "shards"
@@ -249,11 +249,8 @@ def _valid_shard(directory: Path, index: int, episodes: range, size: int) -> boo
 
 
 def _check_resume(meta: dict[str, Any], path: Path, cfg: CollectConfig, layout: list[dict[str, Any]]) -> None:
-    old = meta.get("config", {})
-    for k, v in cfg.data_dict().items():
-        if k in old and old[k] != v:
-            raise ValueError(f"{path}: config field {k!r} is {old[k]!r} in the existing dataset, this run has {v!r}; "
-                             f"use the same settings to resume, or another --out")
+    require_same_settings(path, meta.get("config", {}), cfg.data_dict(), field="config field",
+                          existing="the existing dataset", this="this run")
     from musclewalk.envs.layout import layout_difference
 
     diff = layout_difference(meta.get("layout", []), layout)

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from musclewalk.atomic_io import atomic_write_json
-from musclewalk.configs import read_json_object
+from musclewalk.configs import read_json_object, require_same_settings
 from musclewalk.training.config import TrainConfig
 
 SWEEP_FILE = "sweep.json"
@@ -87,8 +87,9 @@ def run_job(job: SweepJob, out: str | os.PathLike[str]) -> dict[str, Any]:
     run = Path(out) / job.name
     t0 = time.perf_counter()
     model = run / MODEL_FILE
-    if model.is_file() and saved_timesteps(model) >= job.config.total_timesteps:
-        action, steps = "skipped (complete)", saved_timesteps(model)
+    saved = saved_timesteps(model) if model.is_file() else 0
+    if saved >= job.config.total_timesteps:
+        action, steps = "skipped (complete)", saved
     elif is_run(run):
         action, steps = "resumed", resume(run).num_timesteps
     else:
@@ -107,10 +108,8 @@ def _check_resume(path: Path, record: dict[str, Any]) -> dict[str, Any]:
     old = read_json_object(path)
     if old.get("kind") != SWEEP_KIND:
         raise ValueError(f"{path}: field 'kind' is {old.get('kind')!r}, not {SWEEP_KIND!r}")
-    for k, v in record["base_config"].items():
-        if k in old.get("base_config", {}) and old["base_config"][k] != v:
-            raise ValueError(f"{path}: base config field {k!r} is {old['base_config'][k]!r} in the existing sweep, "
-                             f"this one has {v!r}; use the same settings to resume, or another --out")
+    require_same_settings(path, old.get("base_config", {}), record["base_config"], field="base config field",
+                          existing="the existing sweep", this="this one")
     if [j["name"] for j in old.get("jobs", [])] != [j["name"] for j in record["jobs"]]:
         raise ValueError(f"{path}: field 'jobs' lists {[j['name'] for j in old.get('jobs', [])]}, this sweep "
                          f"{[j['name'] for j in record['jobs']]}; use the same --encoders and --seeds to resume")
