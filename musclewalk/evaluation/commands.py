@@ -45,9 +45,9 @@ def _cmd_compare(a: argparse.Namespace) -> int:
 def _cmd_sweep(a: argparse.Namespace) -> int:
     import dataclasses
 
-    from musclewalk.evaluation.sweep_report import write_report
+    from musclewalk.evaluation.sweep_report import baseline_ppo, write_report
     from musclewalk.training.commands import config_from_args
-    from musclewalk.training.sweep import plan_sweep, run_sweep
+    from musclewalk.training.sweep import base_record, plan_sweep, run_sweep
 
     per_job = [f"--{k}" for k in ("encoder", "seed", "resume") if getattr(a, k, None) is not None]
     if per_job:
@@ -58,6 +58,11 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
     base = dataclasses.replace(config_from_args(a), progress_bar=False)  # several runs at once: no bars
     encoders = [None if e.lower() == "none" else e for e in a.encoders]
     jobs = plan_sweep(base, encoders, a.seeds)
+    if a.baseline_sweep is not None:  # checked now, not after the runs
+        if None in encoders:
+            raise ValueError("--baseline-sweep is for a sweep without raw-observation runs: drop 'none' from "
+                             "--encoders, or drop --baseline-sweep")
+        baseline_ppo(base_record(base), a.baseline_sweep)
     print(f"act sweep: {len(jobs)} runs ({', '.join(j.name for j in jobs)}) into {a.out}, {a.workers} at a time",
           flush=True)
 
@@ -66,7 +71,7 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
 
     record = run_sweep(jobs, a.out, a.workers, on_job=show)
     failed = [j["name"] for j in record["jobs"] if j["state"] != "done"]
-    path = write_report(a.out, a.episodes)
+    path = write_report(a.out, a.episodes, baseline=a.baseline_sweep)
     print(path.read_text())
     print(f"report written to {path}")
     if failed:
@@ -88,6 +93,9 @@ def add_act_sweep_command(sub: argparse._SubParsersAction[argparse.ArgumentParse
     t.add_argument("--seeds", nargs="+", type=int, required=True, help="seeds of every variant")
     t.add_argument("--workers", type=_positive_int, default=1, help="runs trained at once (processes)")
     t.add_argument("--episodes", type=_positive_int, default=5, help="evaluation episodes per run for the report")
+    t.add_argument("--baseline-sweep", metavar="SWEEP", default=None,
+                   help="another sweep folder (same settings, with its sweep_report.json) whose PPO+IL runs are the "
+                        "baseline of the gains, for a sweep without 'none' in --encoders")
     t.set_defaults(func=_cmd_sweep)
 
 

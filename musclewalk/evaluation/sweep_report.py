@@ -8,11 +8,16 @@ cumulative reward, cumulative RMSE (deg) and episodes walking 10 s; and the stud
 variant's mean over the PPO variant's mean (``100 (mean / mean_ppo - 1)``, %), next to the study's claims (AE
 +131 % and VAE +102 % episode duration, +23 % and +9 % cumulative reward). Written atomically to
 ``SWEEP/sweep_report.json`` and ``SWEEP/sweep_report.md``.
+
+A sweep without raw-observation runs (no ``none`` encoder) can take its PPO baseline from another sweep's report
+(``baseline``: that sweep's folder, holding ``sweep.json`` with the same base config and ``sweep_report.json`` with
+a ``ppo`` variant): its row is shown, marked with the folder, and the gains are over it.
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -60,8 +65,28 @@ def evaluations(sweep_dir: Path, episodes: int, max_steps: int | None = None) ->
     return out
 
 
-def summarise(evals: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """The per-variant spreads and gains over PPO (see the module docstring) of ``evaluations``' result."""
+def baseline_ppo(base_config: Mapping[str, Any], baseline: str | os.PathLike[str]) -> dict[str, Any]:
+    """The ``ppo`` variant of the report of sweep folder ``baseline``, for a sweep of base config ``base_config``
+    (sweep.json's ``base_config``): the baseline's sweep.json must hold the same one (ValueError naming the first
+    field that differs, or the missing file or variant)."""
+    from musclewalk.training.sweep import SWEEP_FILE
+
+    path = Path(baseline) / SWEEP_FILE
+    theirs = read_json_object(path).get("base_config", {})
+    for k in sorted(set(base_config) | set(theirs)):
+        if base_config.get(k, "<missing>") != theirs.get(k, "<missing>"):
+            raise ValueError(f"{path}: base config field {k!r} is {theirs.get(k, '<missing>')!r}, this sweep has "
+                             f"{base_config.get(k, '<missing>')!r}; a baseline sweep must share the sweep's settings")
+    report = read_json_object(Path(baseline) / REPORT_JSON)
+    ppo = report.get("variants", {}).get("ppo")
+    if not isinstance(ppo, dict):
+        raise ValueError(f"{Path(baseline) / REPORT_JSON}: field 'variants' has no 'ppo' variant (raw observations)")
+    return {**ppo, "from": str(baseline)}
+
+
+def summarise(evals: dict[str, dict[str, Any]], baseline: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The per-variant spreads and gains over PPO (see the module docstring) of ``evaluations``' result; the gains
+    are over ``baseline`` (:func:`baseline_ppo`) where ``evals`` have no ``ppo`` variant."""
     variants: dict[str, dict[str, Any]] = {}
     for name, ev in evals.items():
         v = variants.setdefault(ev["_variant"], {"runs": [], "seeds": []})
@@ -71,7 +96,15 @@ def summarise(evals: dict[str, dict[str, Any]]) -> dict[str, Any]:
         for key, metric, unit in METRICS:
             v[metric] = {**spread([float(evals[r][key]) for r in v["runs"]]), "unit": unit}
     base = variants.get("ppo")
+    if baseline is not None:
+        if base is not None:
+            raise ValueError(f"the sweep has its own PPO variant (runs {base['runs']}): drop the baseline "
+                             f"{baseline.get('from')}")
+        base = baseline
+        variants = {"ppo": baseline, **variants}
     for name, v in variants.items():
+        if name == "ppo" and "from" in v:
+            continue
         kind = name.split("_", 1)[0].upper()
         v["study_cumulative_rmse_deg"] = STUDY_CUMULATIVE_RMSE_DEG.get(kind)
         for metric in ("mean_episode_duration", "mean_cumulative_reward"):
@@ -98,6 +131,8 @@ def report_markdown(summary: dict[str, Any], title: str) -> str:
           "study RMSE | walking 10 s (episodes) |", "|---|---|---|---|---|---|---|"]
     for name, v in summary["variants"].items():
         study = v["study_cumulative_rmse_deg"]
+        if "from" in v:
+            name = f"{name} (from `{v['from']}`)"
         md.append(f"| {name} | {', '.join(str(s) for s in v['seeds'])} | {_cell(v['mean_episode_duration'], 2)} | "
                   f"{_cell(v['mean_cumulative_reward'], 1)} | {_cell(v['cumulative_rmse'], 1)} | "
                   f"{'n/a' if study is None else f'{study:.1f}'} | {_cell(v['walking_10s'], 1)} |")
@@ -110,10 +145,16 @@ def report_markdown(summary: dict[str, Any], title: str) -> str:
     return "\n".join(md) + "\n"
 
 
-def write_report(sweep_dir: str | os.PathLike[str], episodes: int = 5, max_steps: int | None = None) -> Path:
-    """Evaluate the sweep's finished runs and write its report; returns the path of sweep_report.md."""
+def write_report(sweep_dir: str | os.PathLike[str], episodes: int = 5, max_steps: int | None = None,
+                 baseline: str | os.PathLike[str] | None = None) -> Path:
+    """Evaluate the sweep's finished runs and write its report (gains over ``baseline``'s PPO variant where the
+    sweep has none: :func:`baseline_ppo`); returns the path of sweep_report.md."""
+    from musclewalk.training.sweep import SWEEP_FILE
+
     d = Path(sweep_dir)
-    summary = summarise(evaluations(d, episodes, max_steps))
+    base = None if baseline is None else baseline_ppo(read_json_object(d / SWEEP_FILE).get("base_config", {}),
+                                                      baseline)
+    summary = summarise(evaluations(d, episodes, max_steps), base)
     summary["episodes_per_run"] = episodes
     atomic_write_json(d / REPORT_JSON, summary)
     atomic_write_text(d / REPORT_MD, report_markdown(summary, f"Sweep {d.name}"))

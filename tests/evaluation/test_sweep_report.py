@@ -52,6 +52,35 @@ def test_report_spreads_over_seeds_and_gains_over_ppo(tmp_path: Path) -> None:
     assert "| ae | +133 % | +131 % | +25 % | +23 % |" in text
 
 
+def test_report_takes_its_ppo_baseline_from_another_sweep_with_the_same_settings(tmp_path: Path) -> None:
+    base = _sweep(tmp_path)  # its report: ppo duration mean 3.0, reward mean 200.0
+    write_report(base, episodes=1)
+    config = {"preset": "study", "total_timesteps": 5000000}
+    record = json.loads((base / "sweep.json").read_text())
+    (base / "sweep.json").write_text(json.dumps({**record, "base_config": config}))
+    d = tmp_path / "vae_only"
+    d.mkdir()
+    (d / "sweep.json").write_text(json.dumps({"kind": "musclewalk.sweep", "base_config": config, "jobs": [
+        {"name": "vae_s0", "variant": "vae", "seed": 0, "state": "done"}]}))
+    (d / "vae_s0" / "eval_final").mkdir(parents=True)
+    (d / "vae_s0" / "eval_final" / "evaluation.json").write_text(json.dumps(
+        {"mean_episode_duration_s": 1.5, "mean_cumulative_reward": 260.0, "cumulative_rmse_deg": 99.0,
+         "walking_10s": 0}))
+    md = write_report(d, episodes=1, baseline=base).read_text()
+    v = json.loads((d / REPORT_JSON).read_text())["variants"]
+    assert list(v) == ["ppo", "vae"] and v["ppo"]["from"] == str(base)
+    # 100 (1.5 / 3 - 1) = -50 % duration (study +102 %), 100 (260 / 200 - 1) = +30 % reward (study +9 %)
+    assert v["vae"]["mean_episode_duration_over_ppo_pct"] == {"ours": pytest.approx(-50.0), "study": 102.0}
+    assert v["vae"]["mean_cumulative_reward_over_ppo_pct"] == {"ours": pytest.approx(30.0), "study": 9.0}
+    assert f"| ppo (from `{base}`) | 0, 1 | 3.00 ± 1.00 (2.00-4.00) |" in md and "| vae | -50 % | +102 % |" in md
+    with pytest.raises(ValueError, match="has its own PPO variant"):
+        write_report(base, episodes=1, baseline=base)
+    (d / "sweep.json").write_text(json.dumps({"kind": "musclewalk.sweep", "base_config": {**config, "preset": "walk"},
+                                              "jobs": []}))
+    with pytest.raises(ValueError, match=r"sweep.json: base config field 'preset' is 'study', this sweep has 'walk'"):
+        write_report(d, episodes=1, baseline=base)
+
+
 @pytest.mark.slow
 def test_act_sweep_command_trains_evaluates_and_reports(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from musclewalk.cli import main
@@ -62,6 +91,9 @@ def test_act_sweep_command_trains_evaluates_and_reports(tmp_path: Path, capsys: 
     out = tmp_path / "sw"
     assert main(["act", "sweep", "--out", str(out), *tiny, "--seed", "3", "--encoders", "none", "--seeds", "0"]) != 0
     assert "sets --seed per job" in capsys.readouterr().err and not out.exists()
+    assert main(["act", "sweep", "--out", str(out), *tiny, "--encoders", "none", "--seeds", "0",
+                 "--baseline-sweep", str(tmp_path)]) != 0
+    assert "drop 'none' from --encoders" in capsys.readouterr().err and not out.exists()
     assert main(["act", "sweep", "--out", str(out), *tiny, "--encoders", "none", "--seeds", "0", "1",
                  "--episodes", "1"]) == 0
     s = json.loads((out / REPORT_JSON).read_text())
