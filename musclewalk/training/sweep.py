@@ -13,7 +13,8 @@ state (``pending``, ``done``, ``failed``: with the error) and wall time. Jobs ru
 Resumable: re-running the same command skips the runs that reached ``total_timesteps``, continues the ones a kill
 interrupted from their latest checkpoint (:func:`musclewalk.training.train.resume`) and starts the rest; a
 different base config or job list is refused, naming the field. ``sweep.json`` is written atomically after every
-job. The report (per-variant spread over seeds) is :mod:`musclewalk.evaluation.sweep_report`'s.
+job. The report (per-variant spread over seeds) is :mod:`musclewalk.evaluation.sweep_report`'s; a sweep without
+raw-observation runs takes its PPO+IL baseline from another sweep of the same settings (``--baseline-sweep``).
 """
 
 from __future__ import annotations
