@@ -264,7 +264,7 @@ def preprocess(X: NDArray[np.floating], episode: NDArray[np.integer], step: NDAr
     parts = {}
     for s in SPLITS:
         r = keep & member[s]
-        parts[s] = Split(X[r], cast(NDArray[np.int64], episode[r]), cast(NDArray[np.int64], step[r]))
+        parts[s] = Split(X[r], np.asarray(episode[r], dtype=np.int64), np.asarray(step[r], dtype=np.int64))
     rec["rows_out"] = {s: int(len(parts[s].X)) for s in SPLITS}
     if len(parts["train"].X) == 0 or len(parts["test"].X) == 0:
         raise ValueError(f"pre-processing left no training or test rows ({rec['rows_out']}); "
