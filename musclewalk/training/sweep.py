@@ -6,7 +6,8 @@
 A sweep folder holds one run folder per job, named ``<variant>_s<seed>`` (variant: ``ppo`` for raw observations,
 else the encoder artifact's kind, ``ae`` / ``vae`` / ``pca``, or its folder name where two share a kind), and
 ``sweep.json``: the base config (every TrainConfig field but ``encoder`` and ``seed``), the jobs and, per job, its
-state (``pending``, ``done``, ``failed``: with the error) and wall time. Jobs run in a process pool of
+state (``pending``, ``done``, ``failed``: with the error) and wall time (summed over the invocations that
+trained it, so a skipped run keeps its training time). Jobs run in a process pool of
 ``workers`` processes (each one run, SB3's own loop; ``torch_threads`` of the config per process), so on 2 cores
 2 runs go side by side.
 
@@ -143,6 +144,8 @@ def run_sweep(jobs: Sequence[SweepJob], out: str | os.PathLike[str], workers: in
     by_name = {j["name"]: j for j in record["jobs"]}
 
     def finish(name: str, state: dict[str, Any]) -> None:
+        if "wall_s" in state:  # summed over the sweep's invocations: a skipped run adds 0, a resumed one its part
+            state = {**state, "wall_s": round(float(by_name[name].get("wall_s", 0.0)) + state["wall_s"], 1)}
         by_name[name].update(state)
         atomic_write_json(path, record)
         if on_job is not None:

@@ -52,7 +52,10 @@ def test_sweep_runs_in_a_pool_skips_finished_runs_and_resumes_a_killed_one(pca_d
 
     # killed after its first checkpoint: no final model; the re-run continues it and skips the other three
     (out / "ppo_s1" / "model.zip").unlink()
+    walls = {j["name"]: j["wall_s"] for j in record["jobs"]}
     record = run_sweep(jobs, out, workers=1)
+    after = {j["name"]: j["wall_s"] for j in record["jobs"]}
+    assert after["ppo_s0"] == walls["ppo_s0"] and after["ppo_s1"] > walls["ppo_s1"]  # skipped: kept; resumed: added
     actions = {j["name"]: j["action"] for j in record["jobs"]}
     assert actions == {"ppo_s0": "skipped (complete)", "ppo_s1": "resumed", "pca_s0": "skipped (complete)",
                        "pca_s1": "skipped (complete)"}
