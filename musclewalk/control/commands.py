@@ -4,6 +4,7 @@
     musclewalk control optimize --env Walk3D --init-params assets/controllers/reflex_2d_1.25.json --out runs/r3d
     musclewalk control run assets/controllers/reflex_2d_1.25.json --out walk.mot --gif walk.gif
     musclewalk control evaluate assets/controllers/reflex_2d_1.25.json --out eval_dir
+    musclewalk control evaluate FILE --phases 0.4 --reset-noise 0.01 --perturbed 5   # 5 perturbed starts
 
 Precedence for optimize: OptimizeConfig defaults < ``--config FILE`` (JSON, any subset of the fields) < options.
 """
@@ -64,8 +65,13 @@ def _cmd_evaluate(a: argparse.Namespace) -> int:
         raise ValueError("control evaluate: give --phases or --random-starts, not both")
     phases = (random_phases(a.random_starts, a.seed) if a.random_starts is not None
               else tuple(a.phases if a.phases is not None else (0.0, 0.2, 0.4, 0.6, 0.8)))
+    if a.perturbed < 1:
+        raise ValueError(f"control evaluate: --perturbed must be >= 1, got {a.perturbed}")
+    if a.perturbed > 1 and a.reset_noise <= 0:
+        raise ValueError("control evaluate: --perturbed N > 1 needs --reset-noise S > 0 (else the N episodes are one)")
     ev = evaluate_params(a.params, seconds=a.seconds, phases=phases, env=a.env, out=a.out,
-                         init_activation=a.init_activation)
+                         init_activation=a.init_activation, reset_noise=a.reset_noise,
+                         reset_seeds=tuple(range(a.perturbed)))
     print(json.dumps(ev["summary"], indent=2))
     if a.out:
         print(f"wrote {a.out}/evaluation.json, {a.out}/evaluation.md, {a.out}/gait_cycles.png")
@@ -104,5 +110,11 @@ def add_control_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser
     e.add_argument("--random-starts", type=int, default=None, metavar="N",
                    help="instead: N start phases drawn uniformly by numpy's default_rng(--seed)")
     e.add_argument("--seed", type=int, default=0, help="seed of --random-starts (default 0)")
+    e.add_argument("--reset-noise", type=float, default=0.0, metavar="S",
+                   help="perturb each start: U(-S, S) rad and rad/s on every free rotational coordinate and its speed "
+                        "(the env's reset_noise_scale; default 0: the reference state)")
+    e.add_argument("--perturbed", type=int, default=1, metavar="N",
+                   help="episodes per start phase, with env reset seeds 0..N-1 (each a different perturbation; needs "
+                        "--reset-noise; default 1)")
     e.add_argument("--out", help="folder for evaluation.json / .md, gait_cycles.png and the rollouts")
     e.set_defaults(func=_cmd_evaluate)

@@ -1,6 +1,8 @@
 """Run a reflex parameter file and measure its gait (``musclewalk control run`` / ``control evaluate``).
 
-Episodes start from the reference gait at a chosen phase (``init='reference'``, ``reset(options={"phase": p})``).
+Episodes start from the reference gait at a chosen phase (``init='reference'``, ``reset(options={"phase": p})``),
+optionally perturbed (``reset_noise``: the env's ``reset_noise_scale``, U(-s, s) rad and rad/s on each free
+rotational coordinate and its speed, drawn by the reset seed).
 Gait metrics of one episode (:func:`gait_metrics`; heel strikes are the vertical GRF crossing 50 N upwards,
 :func:`musclewalk.motion.gait_metrics.heel_strikes_from_grf`):
 
@@ -70,21 +72,26 @@ class _PhaseStart(gym.Wrapper):
 
 
 def load_controller(params: str | os.PathLike[str] | ReflexParams, env: str | None = None,
-                    init_activation: float | None = None) -> ReflexController:
+                    init_activation: float | None = None, reset_noise: float = 0.0) -> ReflexController:
     """The controller of a parameter file (or :class:`ReflexParams`) on ``env`` (default: the file's ``env_id``),
     starting from the reference gait (``init='reference'``, then the file's ``env_kwargs``), with
-    ``init_activation`` overriding the file's activation at reset."""
+    ``init_activation`` overriding the file's activation at reset and ``reset_noise`` > 0 (rad, rad/s) setting
+    the env's ``reset_noise_scale``."""
     p = params if isinstance(params, ReflexParams) else ReflexParams.load(params)
     kw = {"init": "reference", **p.env_kwargs}
     if init_activation is not None:
         kw["init_activation"] = float(init_activation)
+    if not (math.isfinite(reset_noise) and 0.0 <= reset_noise <= 0.5):
+        raise ValueError(f"reset noise must be in [0, 0.5] (rad, rad/s), got {reset_noise!r}")
+    if reset_noise > 0:
+        kw["reset_noise_scale"] = float(reset_noise)
     return ReflexController(p, env_id_for(env) if env else p.env_id, kw)
 
 
-def record(ctrl: ReflexController, seconds: float, phase: float, gif_frames: list[Any] | None = None
-           ) -> tuple[Rollout, dict[str, FloatArray]]:
-    """One episode of ``ctrl`` from the reference at ``phase``: the :class:`Rollout` and extra per-frame series
-    ``{"foot_pitch_r", "foot_pitch_l", "torso_pitch"}`` (rad, shape ``(T,)``)."""
+def record(ctrl: ReflexController, seconds: float, phase: float, gif_frames: list[Any] | None = None,
+           seed: int = 0) -> tuple[Rollout, dict[str, FloatArray]]:
+    """One episode of ``ctrl`` from the reference at ``phase`` (env reset seed ``seed``): the :class:`Rollout`
+    and extra per-frame series ``{"foot_pitch_r", "foot_pitch_l", "torso_pitch"}`` (rad, shape ``(T,)``)."""
     steps = int(round(seconds / 0.01))
     env = _PhaseStart(ctrl.make_env(steps), phase)
     if gif_frames is not None:
@@ -104,7 +111,7 @@ def record(ctrl: ReflexController, seconds: float, phase: float, gif_frames: lis
 
     ctrl.reset(env)
     try:
-        r = record_episode(env, ctrl.act, seed=0, on_frame=on_frame)
+        r = record_episode(env, ctrl.act, seed=int(seed), on_frame=on_frame)
     finally:
         env.close()
     return r, {k: np.asarray(v) for k, v in extra.items()}
@@ -230,26 +237,38 @@ def random_phases(n: int, seed: int = 0) -> tuple[float, ...]:
 
 def evaluate_params(params: str | os.PathLike[str] | ReflexParams, *, seconds: float | None = None,
                     phases: Sequence[float] = (0.0, 0.2, 0.4, 0.6, 0.8), env: str | None = None,
-                    out: str | os.PathLike[str] | None = None, init_activation: float | None = None
-                    ) -> dict[str, Any]:
-    """Gait metrics over one episode per start phase; with ``out``: evaluation.json / .md, gait_cycles.png and
-    each episode's ``.mot``."""
-    ctrl = load_controller(params, env, init_activation)
+                    out: str | os.PathLike[str] | None = None, init_activation: float | None = None,
+                    reset_noise: float = 0.0, reset_seeds: Sequence[int] = (0,)) -> dict[str, Any]:
+    """Gait metrics over one episode per start: each phase of ``phases`` with each env reset seed of
+    ``reset_seeds`` (with ``reset_noise`` > 0 each seed perturbs the start differently: small perturbations of
+    one start); with ``out``: evaluation.json / .md, gait_cycles.png and each episode's ``.mot``."""
+    seeds = [int(s) for s in reset_seeds]
+    if not seeds:
+        raise ValueError("control evaluate needs at least one reset seed")
+    if len(seeds) > 1 and reset_noise <= 0:
+        raise ValueError("several reset seeds without reset noise repeat one episode: give a reset noise > 0")
+    ctrl = load_controller(params, env, init_activation, reset_noise)
     secs = seconds or _default_seconds(ctrl)
     ref = reference_cycles(ctrl)
     episodes, cycles = [], []
     if out:
         Path(out).mkdir(parents=True, exist_ok=True)
-    for k, ph in enumerate(phases):
-        r, extra = record(ctrl, secs, ph)
-        m, c = gait_metrics(r, extra, ref)
-        m["phase"] = float(ph)
-        episodes.append(m)
-        cycles.append(c)
-        if out:
-            r.write_mot(Path(out) / f"episode_{k}_phase_{ph:.2f}.mot", name=f"reflex, phase {ph:.2f}")
+    k = 0
+    for ph in phases:
+        for seed in seeds:
+            r, extra = record(ctrl, secs, ph, seed=seed)
+            m, c = gait_metrics(r, extra, ref)
+            m["phase"] = float(ph)
+            m["reset_seed"] = seed
+            episodes.append(m)
+            cycles.append(c)
+            if out:
+                tag = f"_seed_{seed}" if len(seeds) > 1 else ""
+                r.write_mot(Path(out) / f"episode_{k}_phase_{ph:.2f}{tag}.mot", name=f"reflex, phase {ph:.2f}{tag}")
+            k += 1
     ev = {"params": str(params) if not isinstance(params, ReflexParams) else "(in memory)", "env_id": ctrl.env_id,
           "env_kwargs": ctrl.env_kwargs, "seconds": secs, "phases": list(map(float, phases)),
+          "reset_noise": float(reset_noise), "reset_seeds": seeds,
           "summary": summarise(episodes), "episodes": episodes}
     if out:
         o = Path(out)
@@ -265,13 +284,17 @@ def _f(v: Any, nd: int = 2) -> str:
 
 def evaluation_markdown(ev: dict[str, Any]) -> str:
     s = ev["summary"]
+    noise = ev.get("reset_noise", 0.0)
+    perturbed = (f", each perturbed at the reset (reset noise {noise:g} rad, rad/s; reset seeds "
+                 f"{', '.join(map(str, ev.get('reset_seeds', [0])))})" if noise > 0 else "")
     lines = [f"# Reflex controller: {ev['params']}", "", f"{ev['env_id']}, {ev['seconds']:g} s episodes from reference "
-             f"phases {', '.join(f'{p:g}' for p in ev['phases'])}; env kwargs `{ev['env_kwargs']}`.", "",
+             f"phases {', '.join(f'{p:g}' for p in ev['phases'])}{perturbed}; env kwargs `{ev['env_kwargs']}`.", "",
              "| # | phase | duration (s) | fell | speed (m/s) | stance r / l | SI | knee peak r / l (deg) | "
              "heel first r / l | trunk lean mean / peak (deg) | lateral drift (m) | knee RMSE r (deg) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for k, e in enumerate(ev["episodes"]):
-        lines.append(f"| {k} | {e['phase']:.2f} | {e['duration']:.2f} | {e['fell']} | {_f(e['speed'])} | "
+        seed = f" (seed {e['reset_seed']})" if noise > 0 else ""
+        lines.append(f"| {k} | {e['phase']:.2f}{seed} | {e['duration']:.2f} | {e['fell']} | {_f(e['speed'])} | "
                      f"{_f(e['stance_fraction_r'])} / {_f(e['stance_fraction_l'])} | {_f(e['symmetry_index'], 3)} | "
                      f"{_f(e['knee_swing_peak_r'], 1)} / {_f(e['knee_swing_peak_l'], 1)} | "
                      f"{_f(e['heel_strike_first_r'])} / {_f(e['heel_strike_first_l'])} | "

@@ -23,9 +23,11 @@ and the candidate's cost is the mean over its starts. With ``phase_jitter`` j > 
 every generation (:func:`generation_phases`: each phase moved by U(-j, j) of a cycle, one draw for the whole
 population, seeded by ``seed`` and the generation): a controller tuned on fixed starts learns those few
 trajectories (a start 1e-16 of a cycle away can fall), one tuned on moving starts must walk from all of them.
-The best so far is then re-evaluated on every generation's starts and its cost is the mean of its
-evaluations (a lucky draw does not keep a candidate best; a challenger replaces it when its one cost is
-lower). With ``fall_survival_only`` a fallen episode costs only
+With ``reset_noise`` s > 0 every start is also perturbed: the env adds U(-s, s) (rad, rad/s) to each free
+rotational coordinate and its speed at the reset (``reset_noise_scale``), from a reset seed drawn anew every
+generation (:func:`generation_reset_seeds`). With either, the best so far is re-evaluated on every
+generation's starts and its cost is the mean of its evaluations (a lucky draw does not keep a candidate best;
+a challenger replaces it when its one cost is lower). With ``fall_survival_only`` a fallen episode costs only
 ``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``: while nothing walks yet (3-D from a 2-D start) the
 gait-quality terms then cannot outweigh a longer survival, and every fall costs more than any walk whose
 quality terms stay under fall_weight / 5. CMA-ES (``cma``, bounds from the parameter table) asks a
@@ -124,6 +126,10 @@ class OptimizeConfig:
     excitation_noise: float = field(default=0.0, metadata={
         "help": "robustness: Gaussian noise (sd, excitation units) added to every excitation each control step; one "
                 "draw per start, seeded by (seed, start phase), so a generation's candidates meet the same noise"})
+    reset_noise: float = field(default=0.0, metadata={
+        "help": "robustness: perturb every start by U(-s, s) (rad, rad/s) on each free rotational coordinate and its "
+                "speed (the env's reset_noise_scale), with reset seeds drawn anew each generation (seeded by seed and "
+                "generation; one draw for the whole population); 0: the reference state exactly"})
     init_activation: float = field(default=0.1, metadata={
         "help": "every muscle's activation at reset (the stance leg's force feedback needs > 0 to start)"})
     reference: str = field(default="overground", metadata={
@@ -187,6 +193,8 @@ class OptimizeConfig:
             raise ValueError(f"OptimizeConfig.phase_jitter must be in [0, 0.5] cycles, got {self.phase_jitter!r}")
         if not (isinstance(self.excitation_noise, (int, float)) and 0.0 <= self.excitation_noise <= 0.5):
             raise ValueError(f"OptimizeConfig.excitation_noise must be in [0, 0.5], got {self.excitation_noise!r}")
+        if not (isinstance(self.reset_noise, (int, float)) and 0.0 <= self.reset_noise <= 0.5):
+            raise ValueError(f"OptimizeConfig.reset_noise must be in [0, 0.5] (rad, rad/s), got {self.reset_noise!r}")
         if not 0.0 <= self.init_activation <= 1.0:
             raise ValueError(f"OptimizeConfig.init_activation must be in [0, 1], got {self.init_activation!r}")
 
@@ -206,6 +214,20 @@ class OptimizeConfig:
         if self.frontal_assist > 0:
             kw["frontal_assist"] = self.frontal_assist
         return kw
+
+    @property
+    def episode_env_kwargs(self) -> dict[str, Any]:
+        """The episodes' env keywords: :attr:`env_kwargs` (what a tuned parameter file keeps) and, with
+        ``reset_noise`` > 0, the env's ``reset_noise_scale``."""
+        kw = self.env_kwargs
+        if self.reset_noise > 0:
+            kw["reset_noise_scale"] = float(self.reset_noise)
+        return kw
+
+    @property
+    def robust_starts(self) -> bool:
+        """The starts change every generation (``phase_jitter`` or ``reset_noise`` > 0): the best is re-evaluated."""
+        return self.phase_jitter > 0 or self.reset_noise > 0
 
     @property
     def max_episode_steps(self) -> int:
@@ -278,6 +300,8 @@ class EpisodeResult:
     yaw: float = 0.0
     flat_fraction: float = float("nan")
     clock_rmse: float = float("nan")
+    #: The env's reset seed (it draws the start's perturbation when ``reset_noise`` > 0).
+    reset_seed: int = 0
 
 
 #: A sphere counts as loaded above this normal force (N).
@@ -352,7 +376,7 @@ def clock_rmse(rec: EpisodeRecord, phase: float, reference: Any) -> float:
 
 
 def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
-                 reference: dict[str, FloatArray] | None = None) -> EpisodeResult:
+                 reference: dict[str, FloatArray] | None = None, reset_seed: int = 0) -> EpisodeResult:
     """The cost of one episode (module docstring); pure. ``reference``: see :func:`gait_terms` (needed only
     with ``gait_weight`` > 0)."""
     t = rec.duration
@@ -385,7 +409,7 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
     return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
-                         drift, yaw, flat, c_rmse)
+                         drift, yaw, flat, c_rmse, int(reset_seed))
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}
@@ -435,8 +459,9 @@ def excitation_noise(sd: float, seed: int, phase: float, steps: int, n: int) -> 
 
 
 def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], episode_s: float,
-                phase: float, noise_sd: float = 0.0, noise_seed: int = 0) -> EpisodeRecord:
-    """One episode of the reflex controller from the reference at ``phase`` (env cached per process); with
+                phase: float, noise_sd: float = 0.0, noise_seed: int = 0, reset_seed: int = 0) -> EpisodeRecord:
+    """One episode of the reflex controller from the reference at ``phase`` (env cached per process; reset with
+    ``reset_seed``, which draws the start's perturbation when ``env_kwargs`` has a ``reset_noise_scale``); with
     ``noise_sd`` > 0 the noise :func:`excitation_noise` of ``(noise_seed, phase)`` is added to its excitations
     (then clipped to [0, 1])."""
     from musclewalk.control.reflex import ReflexController
@@ -446,7 +471,7 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     u = env.unwrapped
     L = u.observation_layout
     ctrl = ReflexController(params, env_id, env_kwargs)
-    obs, _ = env.reset(seed=0, options={"phase": phase})
+    obs, _ = env.reset(seed=int(reset_seed), options={"phase": phase})
     ctrl.reset(env)
     p = u.physics
     ix, iz = p.coordinates.index("pelvis_tx"), p.coordinates.index("pelvis_tz")
@@ -506,19 +531,36 @@ def generation_phases(cfg: OptimizeConfig, generation: int) -> tuple[float, ...]
     return tuple(float(p) for p in moved)
 
 
+def generation_reset_seeds(cfg: OptimizeConfig, generation: int) -> tuple[int, ...]:
+    """The env reset seed of each start of generation ``generation`` (0-based), one per ``cfg.phases``: all 0 when
+    ``reset_noise`` is 0 (the seed then draws nothing), else integers in [0, 2^31) from a generator seeded by
+    ``(seed, generation, 1)``. Pure: a resumed run draws the same starts."""
+    if cfg.reset_noise <= 0:
+        return (0,) * len(cfg.phases)
+    rng = np.random.default_rng([cfg.seed, generation, 1])
+    return tuple(int(v) for v in rng.integers(0, 2**31, len(cfg.phases)))
+
+
 def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig,
-                       phases: Sequence[float] | None = None) -> list[EpisodeResult]:
-    """Every start of one candidate (multipliers ``x``): ``phases``, default ``cfg.phases``."""
+                       phases: Sequence[float] | None = None,
+                       reset_seeds: Sequence[int] | None = None) -> list[EpisodeResult]:
+    """Every start of one candidate (multipliers ``x``): ``phases`` (default ``cfg.phases``), each reset with its
+    entry of ``reset_seeds`` (default 0 for every start)."""
     params = ReflexParams(cfg.dimension, np.asarray(x, dtype=np.float64), cfg.env_id, cfg.env_kwargs, cfg.speed)
     ref = reference_cycles() if cfg.gait_weight > 0 else None
-    return [episode_cost(run_episode(params, cfg.env_id, cfg.env_kwargs, cfg.episode_s, ph, cfg.excitation_noise,
-                                     cfg.seed), cfg, ph, ref)
-            for ph in (cfg.phases if phases is None else phases)]
+    starts = cfg.phases if phases is None else phases
+    seeds = (0,) * len(starts) if reset_seeds is None else tuple(reset_seeds)
+    if len(seeds) != len(starts):
+        raise ValueError(f"{len(starts)} start phases but {len(seeds)} reset seeds")
+    kw = cfg.episode_env_kwargs
+    return [episode_cost(run_episode(params, cfg.env_id, kw, cfg.episode_s, ph, cfg.excitation_noise, cfg.seed, rs),
+                         cfg, ph, ref, rs)
+            for ph, rs in zip(starts, seeds)]
 
 
-def _evaluate_job(job: tuple[list[float], dict[str, Any], list[float]]) -> list[EpisodeResult]:
-    x, cfg, phases = job
-    return evaluate_candidate(x, OptimizeConfig.from_dict(cfg), phases)
+def _evaluate_job(job: tuple[list[float], dict[str, Any], list[float], list[int] | None]) -> list[EpisodeResult]:
+    x, cfg, phases, seeds = job
+    return evaluate_candidate(x, OptimizeConfig.from_dict(cfg), phases, seeds)
 
 
 # -- parallel evaluation -------------------------------------------------------------------------------------
@@ -542,12 +584,14 @@ class Evaluator:
 
             self._pool = mp.get_context("spawn").Pool(cfg.workers)
 
-    def map(self, xs: Sequence[Sequence[float]],
-            phases: Sequence[float] | None = None) -> list[list[EpisodeResult]]:
-        """Each candidate's episodes from ``phases`` (default: the config's)."""
+    def map(self, xs: Sequence[Sequence[float]], phases: Sequence[float] | None = None,
+            reset_seeds: Sequence[int] | None = None) -> list[list[EpisodeResult]]:
+        """Each candidate's episodes from ``phases`` (default: the config's), reset with ``reset_seeds``
+        (default: 0 each)."""
         cfg = self.cfg.to_dict()
         starts = [float(p) for p in (self.cfg.phases if phases is None else phases)]
-        jobs = [([float(v) for v in x], cfg, starts) for x in xs]
+        seeds = None if reset_seeds is None else [int(s) for s in reset_seeds]
+        jobs = [([float(v) for v in x], cfg, starts, seeds) for x in xs]
         if self._ray is not None:
             ray, remote = self._ray
             return list(ray.get([remote.remote(j) for j in jobs]))
@@ -585,7 +629,7 @@ class RunState:
     best_cost: float = math.inf
     best_results: list[EpisodeResult] = field(default_factory=list)
     log: list[dict[str, float]] = field(default_factory=list)
-    #: How many generations' starts ``best_cost`` averages (phase_jitter > 0 re-evaluates the best).
+    #: How many generations' starts ``best_cost`` averages (moving starts re-evaluate the best).
     best_evaluations: int = 0
     #: The generation (1-based) that found the best (0: not recorded, states written before it was).
     best_generation: int = 0
@@ -771,8 +815,9 @@ def optimize(cfg: OptimizeConfig, run_dir: str | os.PathLike[str], *, command: s
                 t0 = time.perf_counter()
                 xs = st.es.ask()
                 phases = generation_phases(cfg, st.generation)
-                again = cfg.phase_jitter > 0 and st.best_x is not None  # re-evaluate the best on these starts
-                results = ev.map(list(xs) + ([st.best_x] if again else []), phases)
+                seeds = generation_reset_seeds(cfg, st.generation)
+                again = cfg.robust_starts and st.best_x is not None  # re-evaluate the best on these starts
+                results = ev.map(list(xs) + ([st.best_x] if again else []), phases, seeds)
                 st.episodes += sum(len(rs) for rs in results)
                 if again:
                     rs = results.pop()

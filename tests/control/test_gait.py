@@ -90,3 +90,36 @@ def test_random_starts_are_numpys_uniform_draw_and_reach_the_cli(tmp_path, capsy
     capsys.readouterr()
     assert main(["control", "evaluate", str(f), "--random-starts", "2", "--phases", "0.1"]) == 2
     assert "not both" in capsys.readouterr().err
+
+
+def test_perturbed_starts_differ_by_reset_seed_and_reach_the_cli(tmp_path, capsys):
+    """--reset-noise S --perturbed N: N episodes per phase from env reset seeds 0..N-1, each start moved by at
+    most S on every free rotational coordinate (so the episodes differ, and seed 0 again repeats seed 0)."""
+    import json
+
+    from musclewalk.cli import main
+    from musclewalk.control.gait import load_controller, record
+
+    f = ReflexParams.nominal(2, env_kwargs={"init_activation": 0.1}).save(tmp_path / "p.json")
+    clean = record(load_controller(f), 0.05, 0.3)[0].coordinates[0]
+    ctrl = load_controller(f, reset_noise=0.02)
+    assert ctrl.env_kwargs["reset_noise_scale"] == 0.02
+    q0, q1, q0b = (record(ctrl, 0.05, 0.3, seed=s)[0].coordinates[0] for s in (0, 1, 0))
+    rot = [k for k, n in enumerate(COORDS[:17]) if n in ("pelvis_tilt", "knee_angle_r", "hip_flexion_l")]
+    assert np.array_equal(q0, q0b) and not np.allclose(q0[rot], q1[rot])
+    assert 0 < np.max(np.abs(q0[rot] - clean[rot])) <= 0.02 + 1e-9
+    with pytest.raises(ValueError, match="reset noise must be in"):
+        load_controller(f, reset_noise=-0.1)
+    with pytest.raises(ValueError, match="without reset noise"):
+        evaluate_params(f, seconds=0.1, phases=(0.3,), reset_seeds=(0, 1))
+    assert main(["control", "evaluate", str(f), "--seconds", "0.2", "--phases", "0.3", "0.6", "--reset-noise", "0.01",
+                 "--perturbed", "2", "--out", str(tmp_path / "ev")]) == 0
+    ev = json.loads((tmp_path / "ev" / "evaluation.json").read_text())
+    assert [(e["phase"], e["reset_seed"]) for e in ev["episodes"]] == [(0.3, 0), (0.3, 1), (0.6, 0), (0.6, 1)]
+    assert ev["reset_noise"] == 0.01 and ev["summary"]["episodes"] == 4
+    md = (tmp_path / "ev" / "evaluation.md").read_text()
+    assert "reset seeds 0, 1" in md and "| 0.60 (seed 1) |" in md
+    assert (tmp_path / "ev" / "episode_3_phase_0.60_seed_1.mot").is_file()
+    capsys.readouterr()
+    assert main(["control", "evaluate", str(f), "--phases", "0.3", "--perturbed", "3"]) == 2
+    assert "needs --reset-noise" in capsys.readouterr().err

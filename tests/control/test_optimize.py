@@ -194,6 +194,30 @@ def test_generation_phases_jitter_is_seeded_per_generation():
         OptimizeConfig(**TINY, phase_jitter=0.7)
 
 
+def test_reset_noise_draws_fresh_seeded_perturbations_each_generation():
+    """reset_noise > 0: one reset seed per start, drawn from (seed, generation, 1), fresh every generation and the
+    same on a resume; 0: every start resets with seed 0 (the reference state exactly). The episodes get the
+    env's reset_noise_scale; a tuned parameter file's env_kwargs do not."""
+    from musclewalk.control.optimize import evaluate_candidate, generation_reset_seeds
+
+    fixed = OptimizeConfig(**TINY, phases=(0.0, 0.5))
+    assert generation_reset_seeds(fixed, 4) == (0, 0) and not fixed.robust_starts
+    assert "reset_noise_scale" not in fixed.episode_env_kwargs
+    cfg = OptimizeConfig(**TINY, phases=(0.3, 0.3, 0.3), reset_noise=0.02, seed=3)
+    want = tuple(int(v) for v in np.random.default_rng([3, 2, 1]).integers(0, 2**31, 3))
+    assert generation_reset_seeds(cfg, 2) == want and len(set(want)) == 3
+    assert generation_reset_seeds(cfg, 3) != want and cfg.robust_starts
+    assert cfg.episode_env_kwargs["reset_noise_scale"] == 0.02 and "reset_noise_scale" not in cfg.env_kwargs
+    with pytest.raises(ValueError, match="reset_noise must be in"):
+        OptimizeConfig(**TINY, reset_noise=0.8)
+    x = ReflexParams.nominal(2).multipliers
+    rs = evaluate_candidate(x, cfg, (0.3, 0.3, 0.3), (5, 6, 5))
+    assert [r.reset_seed for r in rs] == [5, 6, 5]
+    assert rs[0].cost == rs[2].cost and rs[0].cost != rs[1].cost  # a seed is one perturbation, another differs
+    with pytest.raises(ValueError, match="3 start phases but 2 reset seeds"):
+        evaluate_candidate(x, cfg, (0.3, 0.3, 0.3), (5, 6))
+
+
 def test_clock_rmse_by_hand():
     """Joints that follow the reference on the episode's clock cost 0; a constant 0.1 rad offset 5.73 deg; the
     reference played 5 % fast drifts out of phase; the term enters the cost with its weight."""
