@@ -7,20 +7,39 @@ file (default the shipped ``reflex_3d_1.25_v3_draft2.json``), prints:
 - the walks with the foot spheres' torsional friction at 0.016 m (Walk3D-v3's), 0.03 and 0.06 m;
 - the walks when the reset's reference pelvis yaw and yaw rate are zeroed (the model's hips cannot rotate, so
   the reference's pelvis rotation turns the whole body);
-- the walks with the frontal-plane assistance of the curriculum (``frontal_assist``) at 0.03 and 0.1.
+- the walks with the frontal-plane assistance of the curriculum (``frontal_assist``) at 0.03 and 0.1;
+- with ``--assist-components``: the walks with one component of that assistance alone at 0.03 (the list spring,
+  the yaw spring, the lateral damper, the hip adduction springs; the others' gains set to 0 in this process), and
+  the yaw spring alone at 0.3.
 
-    python benchmarks/probe_3d_falls.py [--params FILE] [--starts 16] [--seed 7]
+    python benchmarks/probe_3d_falls.py [--params FILE] [--starts 16] [--seed 7] [--assist-components]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
 from musclewalk.control.params import ReflexParams
 from musclewalk.control.reflex import ReflexController
+from musclewalk.envs import assist
+
+
+@contextlib.contextmanager
+def assist_only(keep: tuple[str, ...]) -> Iterator[None]:
+    """Zero every frontal-assistance gain but those of ``keep`` (coordinates) while the block runs."""
+    saved = dict(assist.FRONTAL_ASSIST_GAINS)
+    try:
+        for c in saved:
+            if c not in keep:
+                assist.FRONTAL_ASSIST_GAINS[c] = (0.0, 0.0)
+        yield
+    finally:
+        assist.FRONTAL_ASSIST_GAINS.update(saved)
 
 
 def episode(p: ReflexParams, phase: float, seconds: float, env_kwargs: dict[str, Any],
@@ -65,6 +84,7 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=16)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--assist-components", action="store_true", help="also each assistance component alone")
     a = ap.parse_args()
     p = ReflexParams.load(a.params)
     phases = [float(x) for x in np.random.default_rng(a.seed).uniform(0.0, 1.0, a.starts)]
@@ -83,6 +103,14 @@ def main() -> None:
     for label, kw, zero in variants:
         walks = sum(not episode(p, ph, a.seconds, kw, zero)[0] for ph in phases)
         print(f"{label}: {walks} of {len(phases)} walk")
+    if not a.assist_components:
+        return
+    parts = [(("pelvis_list",), 0.03), (("pelvis_rotation",), 0.03), (("pelvis_tz",), 0.03),
+             (("hip_adduction_r", "hip_adduction_l"), 0.03), (("pelvis_rotation",), 0.3)]
+    for keep, fa in parts:
+        with assist_only(keep):
+            walks = sum(not episode(p, ph, a.seconds, {**base, "frontal_assist": fa})[0] for ph in phases)
+        print(f"frontal_assist {fa}, {' + '.join(keep)} alone: {walks} of {len(phases)} walk")
 
 
 if __name__ == "__main__":
