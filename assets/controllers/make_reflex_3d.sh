@@ -9,6 +9,9 @@
 #   bash assets/controllers/make_reflex_3d.sh --steer   # one more stage -> reflex_3d_1.25_v3_draft2.json: from the
 #       v3 draft with the steering gain cy_f set to 0.15 (reflex_3d_1.25_v3_steer_start.json, parameter version 2),
 #       15 starts of 10 s that move every generation (--phase-jitter), drift and foot-flat weighed more
+#   bash assets/controllers/make_reflex_3d.sh --perturbed GENERATIONS   # from the draft2 file: 6 perturbed starts
+#       of 20 s at reference phase 0.4 (--reset-noise 0.01, fresh perturbations every generation), drift weighed
+#       40 -> runs/r3d_perturbed/best.json at GENERATIONS
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -23,6 +26,12 @@ stage() {  # stage NAME SEED GENERATIONS [more optimize options]
         --out "$out"
     prev="$out/best.json"
 }
+if [[ "${1:-}" == "--perturbed" ]]; then
+    musclewalk control optimize "${cost[@]}" --seed 34 --init-params assets/controllers/reflex_3d_1.25_v3_draft2.json \
+        --sigma0 0.03 --frontal-sigma 0.06 --episode-s 20 --phases 0.4 0.4 0.4 0.4 0.4 0.4 --reset-noise 0.01 \
+        --popsize 16 --drift-weight 40 --flat-weight 40 --generations "$2" --out runs/r3d_perturbed
+    exit 0
+fi
 if [[ "${1:-}" == "--steer" ]]; then
     prev=assets/controllers/reflex_3d_1.25_v3_steer_start.json
     stage steer    33  139   --sigma0 0.03 --frontal-sigma 0.06 "${fifteen[@]}" --popsize 24 --drift-weight 40 \

@@ -130,7 +130,10 @@ def heel_strikes_from_grf(time: ArrayLike, vertical_force: ArrayLike, threshold:
     (so a loaded foot's one-sample dropout, a rebound, is no new strike), and the foot then stays loaded for at
     least 70 % of the next ``min_stance`` s (so a toe scuffing the ground in swing is no strike); the time is
     linearly interpolated between the two samples around the crossing. A foot already loaded at the first
-    sample is not a strike.
+    sample is not a strike, nor is a crossing within ``min_swing`` s of the first sample: no swing was seen
+    before it (an episode reset from a reference state with that foot on the ground builds its contact force up
+    over the first steps; counting that as a landing made the first "strike" land flat and its partial cycle
+    short).
 
     Args:
         time: shape ``(n,)``, s, increasing.
@@ -156,7 +159,7 @@ def heel_strikes_from_grf(time: ArrayLike, vertical_force: ArrayLike, threshold:
             continue
         if min_swing > 0:
             before = f[int(np.searchsorted(t, t[k] - min_swing + 1e-12)): k + 1]
-            if t[k] - t[0] >= min_swing and np.any(before > threshold):
+            if t[k] - t[0] < min_swing or np.any(before > threshold):
                 continue
         if min_stance > 0:
             window = f[k + 1: int(np.searchsorted(t, t[k + 1] + min_stance))]

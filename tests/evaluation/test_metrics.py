@@ -95,6 +95,22 @@ def test_a_toe_scuff_in_swing_is_no_strike() -> None:
     np.testing.assert_allclose(heel_strikes_from_grf(t, grf, min_stance=0.0), [s[0], 0.84 + 0.01 * 50 / 120])
 
 
+def test_a_reset_building_up_its_contact_is_no_strike() -> None:
+    """An episode reset with a foot on the ground: its force rises from 0 N over the first steps. No swing came
+    before that crossing, so it is no strike; the first landing after a real swing is."""
+    t = np.arange(0, 2.0, 0.01)
+    grf = np.zeros_like(t)
+    grf[1:40] = 600    # loaded from the second sample (the reset's first step): the first crossing is at 0.0x s
+    grf[100:150] = 600  # a real landing at 1.0 s after 0.6 s in the air
+    np.testing.assert_allclose(heel_strikes_from_grf(t, grf), [0.0 + 0.01 * 50 / 600 + 0.99], atol=1e-9)
+    grf[3:40] = 0.0
+    grf[4:40] = 600    # crossing at 0.03 s: still within min_swing (0.05 s) of the start
+    assert heel_strikes_from_grf(t, grf).size == 1
+    grf[:40] = 0.0
+    grf[7:40] = 600    # crossing after 0.06 s unloaded from the start: a landing seen after a swing
+    np.testing.assert_allclose(heel_strikes_from_grf(t, grf)[0], 0.06 + 0.01 * 50 / 600, atol=1e-9)
+
+
 def test_a_one_sample_dropout_in_stance_is_no_strike() -> None:
     t = np.arange(0, 2.0, 0.01)
     grf = np.zeros_like(t)
