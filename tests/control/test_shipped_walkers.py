@@ -12,6 +12,8 @@ CONTROLLERS = ASSETS_DIR / "controllers"
 @pytest.mark.parametrize("name, seconds, phases", [
     ("reflex_2d_1.25_v2_footflat.json", 10.0, (0.0, 0.6)),
     ("reflex_2d_1.25_v2.json", 10.0, (0.0,)),
+    # found from the nominal parameters in 3.8 min (30 s from 5 of 5 phases at 1.16-1.21 m/s)
+    ("reflex_2d_1.25_v2_from_nominal.json", 30.0, (0.4,)),
     # the 3-D draft walks 15-20 s from phases 0, 0.4, 0.6, 0.8 (assets/controllers/README.md); 10 s here
     ("reflex_3d_1.25_v3_draft.json", 10.0, (0.0, 0.6)),
     # draft2 (steering, version 2): 20 s from phases 0 and 0.4 and from 10 of 20 random ones
