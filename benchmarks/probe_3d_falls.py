@@ -78,16 +78,28 @@ def episode(p: ReflexParams, phase: float, seconds: float, env_kwargs: dict[str,
     return fell, steps * 0.01, float(np.degrees(yaw_max)), float(np.degrees(list_max))
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def probe_parser(doc: str | None) -> argparse.ArgumentParser:
+    """The 3-D probes' common options: the parameter file and the random starts (``--starts`` phases drawn by
+    ``numpy.random.default_rng(--seed)``, ``--seconds`` each)."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--params", default="assets/controllers/reflex_3d_1.25_v3_draft2.json")
     ap.add_argument("--starts", type=int, default=16)
     ap.add_argument("--seed", type=int, default=7)
     ap.add_argument("--seconds", type=float, default=10.0)
+    return ap
+
+
+def start_phases(a: argparse.Namespace) -> list[float]:
+    """The random start phases of :func:`probe_parser`'s options."""
+    return [float(x) for x in np.random.default_rng(a.seed).uniform(0.0, 1.0, a.starts)]
+
+
+def main() -> None:
+    ap = probe_parser(__doc__)
     ap.add_argument("--assist-components", action="store_true", help="also each assistance component alone")
     a = ap.parse_args()
     p = ReflexParams.load(a.params)
-    phases = [float(x) for x in np.random.default_rng(a.seed).uniform(0.0, 1.0, a.starts)]
+    phases = start_phases(a)
     base = dict(p.env_kwargs)
     runs = [episode(p, ph, a.seconds, base) for ph in phases]
     falls = [(ph, r) for ph, r in zip(phases, runs) if r[0]]

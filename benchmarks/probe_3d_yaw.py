@@ -19,11 +19,11 @@ walk, the mean survival and the median over starts of the largest |pelvis yaw|.
 
 from __future__ import annotations
 
-import argparse
 import math
 
 import numpy as np
 from numpy.typing import NDArray
+from probe_3d_falls import probe_parser, start_phases  # the sibling probe (run as python benchmarks/...)
 
 from musclewalk.control.params import ReflexParams
 from musclewalk.control.reflex import PRE_STIM, SIDES, ReflexController
@@ -81,16 +81,12 @@ def episode(p: ReflexParams, phase: float, seconds: float, kp: float, kd: float)
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--params", default="assets/controllers/reflex_3d_1.25_v3_draft2.json")
-    ap.add_argument("--starts", type=int, default=16)
-    ap.add_argument("--seed", type=int, default=7)
-    ap.add_argument("--seconds", type=float, default=10.0)
+    ap = probe_parser(__doc__)
     ap.add_argument("--gains", nargs="+", default=["0,0", "0.3,0", "0.5,0", "1,0", "3,0", "-1,0", "0,0.2", "0,0.5",
                                                    "0,-0.5", "0.5,0.2"], help="kp,kd pairs (1/rad, s/rad)")
     a = ap.parse_args()
     p = ReflexParams.load(a.params)
-    phases = [float(x) for x in np.random.default_rng(a.seed).uniform(0.0, 1.0, a.starts)]
+    phases = start_phases(a)
     print(f"{a.params}: {a.starts} random starts (seed {a.seed}), {a.seconds:g} s each")
     print("| kp (1/rad) | kd (s/rad) | walks | mean survival (s) | largest |yaw|, median (deg) |")
     print("|---|---|---|---|---|")
