@@ -65,10 +65,6 @@ def _cmd_evaluate(a: argparse.Namespace) -> int:
         raise ValueError("control evaluate: give --phases or --random-starts, not both")
     phases = (random_phases(a.random_starts, a.seed) if a.random_starts is not None
               else tuple(a.phases if a.phases is not None else (0.0, 0.2, 0.4, 0.6, 0.8)))
-    if a.perturbed < 1:
-        raise ValueError(f"control evaluate: --perturbed must be >= 1, got {a.perturbed}")
-    if a.perturbed > 1 and a.reset_noise <= 0:
-        raise ValueError("control evaluate: --perturbed N > 1 needs --reset-noise S > 0 (else the N episodes are one)")
     ev = evaluate_params(a.params, seconds=a.seconds, phases=phases, env=a.env, out=a.out,
                          init_activation=a.init_activation, reset_noise=a.reset_noise,
                          reset_seeds=tuple(range(a.perturbed)))

@@ -244,9 +244,10 @@ def evaluate_params(params: str | os.PathLike[str] | ReflexParams, *, seconds: f
     one start); with ``out``: evaluation.json / .md, gait_cycles.png and each episode's ``.mot``."""
     seeds = [int(s) for s in reset_seeds]
     if not seeds:
-        raise ValueError("control evaluate needs at least one reset seed")
+        raise ValueError("control evaluate needs at least one reset seed (--perturbed N >= 1)")
     if len(seeds) > 1 and reset_noise <= 0:
-        raise ValueError("several reset seeds without reset noise repeat one episode: give a reset noise > 0")
+        raise ValueError("several reset seeds (--perturbed N > 1) without reset noise repeat one episode: it needs "
+                         "--reset-noise S > 0")
     ctrl = load_controller(params, env, init_activation, reset_noise)
     secs = seconds or _default_seconds(ctrl)
     ref = reference_cycles(ctrl)
