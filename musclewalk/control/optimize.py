@@ -448,13 +448,15 @@ def _env(env_id: str, env_kwargs: dict[str, Any], steps: int) -> Any:
     return _ENVS[key]
 
 
-def excitation_noise(sd: float, seed: int, phase: float, steps: int, n: int) -> FloatArray:
+def excitation_noise(sd: float, seed: int, phase: float, steps: int, n: int, reset_seed: int = 0) -> FloatArray:
     """The noise of one episode, shape ``(steps, n)`` (excitation units): N(0, sd^2) per control step and muscle
-    from a generator seeded by ``(seed, round(phase * 1e9))``. Pure: every candidate meets the same noise at the
-    same start, and a resumed run the same as before (zeros for ``sd`` 0)."""
+    from a generator seeded by ``(seed, round(phase * 1e9))``, and ``reset_seed`` when it is not 0 (so two starts
+    at the same phase with different reset seeds meet different noise). Pure: every candidate meets the same
+    noise at the same start, and a resumed run the same as before (zeros for ``sd`` 0)."""
     if sd <= 0:
         return np.zeros((steps, n))
-    rng = np.random.default_rng([seed, int(round(phase * 1e9))])
+    key = [int(seed), int(round(phase * 1e9))] + ([int(reset_seed)] if reset_seed else [])
+    rng = np.random.default_rng(key)
     return sd * rng.standard_normal((steps, n))
 
 
@@ -462,8 +464,8 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
                 phase: float, noise_sd: float = 0.0, noise_seed: int = 0, reset_seed: int = 0) -> EpisodeRecord:
     """One episode of the reflex controller from the reference at ``phase`` (env cached per process; reset with
     ``reset_seed``, which draws the start's perturbation when ``env_kwargs`` has a ``reset_noise_scale``); with
-    ``noise_sd`` > 0 the noise :func:`excitation_noise` of ``(noise_seed, phase)`` is added to its excitations
-    (then clipped to [0, 1])."""
+    ``noise_sd`` > 0 the noise :func:`excitation_noise` of ``(noise_seed, phase, reset_seed)`` is added to its
+    excitations (then clipped to [0, 1])."""
     from musclewalk.control.reflex import ReflexController
 
     steps = int(round(episode_s / 0.01))
@@ -488,7 +490,7 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     jidx = [L.index("joint_pos", n) for n in jnames]
     joints: list[NDArray[np.float32]] = []
     terminated = truncated = unstable = False
-    noise = (excitation_noise(noise_sd, noise_seed, phase, steps, int(env.action_space.shape[0]))
+    noise = (excitation_noise(noise_sd, noise_seed, phase, steps, int(env.action_space.shape[0]), reset_seed)
              if noise_sd > 0 else None)
     k = 0
     while not (terminated or truncated):

@@ -253,6 +253,9 @@ def test_excitation_noise_is_one_seeded_draw_per_start():
     np.testing.assert_allclose(excitation_noise(0.03, 3, 0.25, 50, 22), 3 * a)  # sd scales one standard draw
     assert not np.allclose(a, excitation_noise(0.01, 3, 0.26, 50, 22))          # another start, another draw
     assert not np.allclose(a, excitation_noise(0.01, 4, 0.25, 50, 22))          # another seed, another draw
+    np.testing.assert_array_equal(a, excitation_noise(0.01, 3, 0.25, 50, 22, 0))  # reset seed 0: as before
+    b = excitation_noise(0.01, 3, 0.25, 50, 22, 7)                                # the same phase, another reset
+    assert not np.allclose(a, b) and not np.allclose(b, excitation_noise(0.01, 3, 0.25, 50, 22, 8))
     assert abs(float(np.std(excitation_noise(0.02, 0, 0.5, 2000, 22))) - 0.02) < 0.001
     np.testing.assert_array_equal(excitation_noise(0.0, 3, 0.25, 5, 22), np.zeros((5, 22)))
 
