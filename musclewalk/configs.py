@@ -284,3 +284,14 @@ def load_config(cls: type[T], path: str | os.PathLike[str]) -> T:
 def save_config(config: Any, path: str | os.PathLike[str]) -> Path:
     """Write the resolved config (a dataclass) as JSON, atomically."""
     return atomic_write_json(path, dataclasses.asdict(config))
+
+
+def json_object_arg(text: str) -> dict[str, Any]:
+    """An argparse ``type`` for options that take a JSON object on the command line (``--env-kwargs``)."""
+    try:
+        v = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from exc
+    if not isinstance(v, dict):
+        raise argparse.ArgumentTypeError("must be a JSON object, e.g. '{\"init\": \"reference\"}'")
+    return v

@@ -169,11 +169,12 @@ _ROLLOUT_ARRAYS = ("time", "phase", "coordinate_names", "free_coordinates", "tra
 Policy = Callable[[np.ndarray], np.ndarray]
 
 
-def make_run_env(run: Any, **kw: Any) -> Any:
+def make_run_env(run: Any, env_overrides: dict[str, Any] | None = None, **kw: Any) -> Any:
     """The env of a :class:`~musclewalk.envs.run_folder.LoadedRun` with the episode limit it was trained with
-    (``max_episode_steps`` of the run config) unless ``kw`` gives one."""
+    (``max_episode_steps`` of the run config) unless ``kw`` gives one; ``env_overrides`` replace some of the
+    run's env_kwargs (:meth:`~musclewalk.envs.run_folder.LoadedRun.make_env`)."""
     kw.setdefault("max_episode_steps", run.config.max_episode_steps)
-    return run.make_env(**kw)
+    return run.make_env(env_overrides, **kw)
 
 
 def record_episode(env: Any, policy: Policy, seed: int = 0, max_steps: int | None = None,

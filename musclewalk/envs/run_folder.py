@@ -385,11 +385,13 @@ class LoadedRun:
         """Entries of the observations the policy reads."""
         return int(self.model.observation_space.shape[0])
 
-    def make_env(self, **kw: Any) -> gym.Env:
-        """The run's environment (:func:`musclewalk.envs.make.make_env` of its config; ``kw`` e.g.
-        ``max_episode_steps``, ``render_mode``). An env whose observation or action shape is not the policy's
-        (config.json edited since training) is a ValueError naming the model file and the config."""
-        env = make_env(self.env_id, self.env_kwargs, action_transform=self.action_transform, **kw)
+    def make_env(self, env_overrides: dict[str, Any] | None = None, **kw: Any) -> gym.Env:
+        """The run's environment (:func:`musclewalk.envs.make.make_env` of its config, with ``env_overrides``
+        merged key by key into its env_kwargs; ``kw`` e.g. ``max_episode_steps``, ``render_mode``). An env whose
+        observation or action shape is not the policy's (config.json edited since training, or an override that
+        changes them) is a ValueError naming the model file and the config."""
+        env_kwargs = {**self.env_kwargs, **(env_overrides or {})}
+        env = make_env(self.env_id, env_kwargs, action_transform=self.action_transform, **kw)
         for what, ours, theirs in (("observations", self.model.observation_space, env.observation_space),
                                    ("actions", self.model.action_space, env.action_space)):
             if getattr(ours, "shape", None) != getattr(theirs, "shape", None):

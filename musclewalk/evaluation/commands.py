@@ -9,12 +9,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from musclewalk.configs import json_object_arg
+
 
 def _cmd_evaluate(a: argparse.Namespace) -> int:
     from musclewalk.evaluation.evaluate import EVALUATION_MD, evaluate_run
 
     path = evaluate_run(a.run, a.episodes, checkpoint=a.checkpoint, out=a.out, seed=a.seed, max_steps=a.max_steps,
-                        grf_threshold=a.grf_threshold)
+                        grf_threshold=a.grf_threshold, env_overrides=a.env_kwargs)
     print((path.parent / EVALUATION_MD).read_text())
     print(f"evaluation written to {path}")
     return 0
@@ -131,6 +133,10 @@ def add_act_evaluation_commands(sub: argparse._SubParsersAction[argparse.Argumen
     e.add_argument("--max-steps", type=_positive_int, help="cap each episode at this many steps")
     e.add_argument("--grf-threshold", type=float, default=50.0,
                    help="vertical ground reaction (N) whose upward crossing is a heel strike (default: 50)")
+    e.add_argument("--env-kwargs", type=json_object_arg, default=None, metavar="JSON",
+                   help="replace some of the run's env_kwargs for this evaluation, e.g. "
+                        "'{\"max_tracking_rmse\": null}' (a policy trained with a tracking-error termination, "
+                        "evaluated on the plain task)")
     e.set_defaults(func=_cmd_evaluate)
 
     r = sub.add_parser("render", help="a GIF/MP4 of one deterministic episode (MUJOCO_GL=egl or osmesa)")

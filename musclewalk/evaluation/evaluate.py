@@ -146,15 +146,26 @@ def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoint: str | None = None,
                  out: str | os.PathLike[str] | None = None, seed: int = 0, max_steps: int | None = None,
-                 grf_threshold: float = 50.0) -> Path:
+                 grf_threshold: float = 50.0, env_overrides: dict[str, Any] | None = None) -> Path:
     """Evaluate ``run_dir``'s policy deterministically on ``episodes`` episodes (reset seeds ``seed + i``) and
-    write the evaluation (see the module docstring); returns the path of ``evaluation.json``."""
+    write the evaluation (see the module docstring); returns the path of ``evaluation.json``.
+
+    ``env_overrides`` replace some of the run's env_kwargs for the evaluation only, e.g.
+    ``{"max_tracking_rmse": None}`` to evaluate a policy trained with a tracking-error termination on the plain
+    task (only a fall or the time limit ends an episode). They are checked as ``act train`` checks env_kwargs
+    (the field and the value named) and recorded in the evaluation (``env_overrides``; ``env_kwargs`` holds the
+    merged ones)."""
     if episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
     run = load_run(run_dir, checkpoint)
+    overrides = dict(env_overrides or {})
+    if overrides:
+        from musclewalk.envs.make import check_env_kwargs
+
+        check_env_kwargs(run.env_id, {**run.env_kwargs, **overrides}, "act evaluate --env-kwargs")
     out_dir = Path(out) if out is not None else Path(run_dir)
     (out_dir / ROLLOUT_DIR).mkdir(parents=True, exist_ok=True)
-    env = make_run_env(run)
+    env = make_run_env(run, overrides)
     label = run_label(run.config)
     eps = []
     try:
@@ -171,7 +182,8 @@ def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoi
         env.close()
     result: dict[str, Any] = {
         "run_dir": portable_path(run_dir), "label": label, "model_path": portable_path(run.model_path),
-        "env_id": run.env_id, "env_kwargs": run.env_kwargs, "max_episode_steps": run.config.max_episode_steps,
+        "env_id": run.env_id, "env_kwargs": {**run.env_kwargs, **overrides}, "env_overrides": overrides,
+        "max_episode_steps": run.config.max_episode_steps,
         "seed": seed, "control_dt_s": dt,
         "deterministic": True, "grf_threshold_N": grf_threshold, "table_muscles": list(TABLE_MUSCLES),
         "reward_terms": list(REWARD_TERMS), "definitions": DEFINITIONS,

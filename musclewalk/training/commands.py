@@ -21,15 +21,7 @@ import dataclasses
 import json
 from typing import Any
 
-
-def _json_object(text: str) -> dict[str, Any]:
-    try:
-        v = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise argparse.ArgumentTypeError(f"not valid JSON: {exc}") from exc
-    if not isinstance(v, dict):
-        raise argparse.ArgumentTypeError("must be a JSON object, e.g. '{\"init\": \"reference\"}'")
-    return v
+from musclewalk.configs import json_object_arg
 
 
 def config_from_args(a: argparse.Namespace) -> Any:
@@ -106,7 +98,7 @@ def add_train_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser], n
 
     for name in JSON_FIELDS:
         f = TrainConfig.__dataclass_fields__[name]
-        t.add_argument(f"--{name.replace('_', '-')}", dest=name, type=_json_object, default=argparse.SUPPRESS,
+        t.add_argument(f"--{name.replace('_', '-')}", dest=name, type=json_object_arg, default=argparse.SUPPRESS,
                        metavar="JSON", help=f"{f.metadata.get('help', '')} (default: {{}})")
     add_dataclass_arguments(t, TrainConfig, skip=("env_id", *JSON_FIELDS))
     t.add_argument("--style-weight", type=float, default=None, help="w_S of --reward amp (default: 0.7)")

@@ -102,3 +102,20 @@ def test_run_labels(tiny_run: Path, tiny_run_ae: Path, tmp_path: Path) -> None:
 def test_evaluate_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["act", "evaluate", str(tmp_path), "--episodes", "1"]) == 2
     assert "not a musclewalk run folder" in capsys.readouterr().err
+
+
+def test_evaluate_env_overrides(tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``--env-kwargs`` replaces some of the run's env_kwargs for the evaluation only: a tracking-error
+    termination of 1e-6 rad ends every episode at its first step (the run's own config has none), and the
+    evaluation records what it replaced; a field the env does not have is an error naming it."""
+    out = tmp_path / "ev"
+    assert main(["act", "evaluate", str(tiny_run), "--episodes", "2", "--out", str(out),
+                 "--env-kwargs", '{"max_tracking_rmse": 1e-6}']) == 0
+    ev = load_evaluation(out)
+    assert [e["steps"] for e in ev["episode_list"]] == [1, 1]
+    assert ev["env_overrides"] == {"max_tracking_rmse": 1e-6} and ev["env_kwargs"]["max_tracking_rmse"] == 1e-6
+    assert "max_tracking_rmse" not in read_run_config(tiny_run).env_kwargs  # the run folder is untouched
+    capsys.readouterr()
+    assert main(["act", "evaluate", str(tiny_run), "--episodes", "1", "--out", str(tmp_path / "bad"),
+                 "--env-kwargs", '{"max_tracking_rmsd": 0.5}']) == 2
+    assert "max_tracking_rmsd" in capsys.readouterr().err
