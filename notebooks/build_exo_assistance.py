@@ -16,11 +16,12 @@ the healthy one, what the wearer still does itself (effort and a metabolic estim
 (torque profiles over the gait cycle, mechanical power).
 
 Set the evaluation folder in the next cell, or through the environment variable `MUSCLEWALK_EXO_EVALUATION`
-(the `--out` folder of `exo evaluate`; default `RUN/exo_eval_PROFILE`)."""),
+(the `--out` folder of `exo evaluate`; default `RUN/exo_eval_PROFILE`). The default here is the committed headline
+evaluation, `results/exo/exo2d_clock_s1_stroke_r`."""),
     new_code_cell("""# Parameters
 import os
 
-EVALUATION = os.environ.get("MUSCLEWALK_EXO_EVALUATION", "../runs/exo2d/exo_eval_stroke_r")""",
+EVALUATION = os.environ.get("MUSCLEWALK_EXO_EVALUATION", "../results/exo/exo2d_clock_s1_stroke_r")""",
                   metadata={"tags": ["parameters"]}),
     new_code_cell("""import json
 from pathlib import Path
