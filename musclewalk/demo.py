@@ -36,6 +36,7 @@ from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.envs import CURRENT_ENV_IDS
 from musclewalk.model.assets import ASSETS_DIR, MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.build import build_xml
+from musclewalk.model.build.compare import mjcf_differences
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
 from musclewalk.model.stepping import ThelenStepper
@@ -96,7 +97,8 @@ def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]
     t0 = time.perf_counter()
     xml = build_xml(osim_path)
     build_s = time.perf_counter() - t0
-    identical = xml == xml_path.read_text()
+    differences = mjcf_differences(xml_path.read_text(), xml, force_tol=0.01)
+    identical = not differences  # every line the same but the fitted curves, within 1 % of F0
     atomic_write_text(out / f"{cfg.model}.xml", xml)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
@@ -118,15 +120,19 @@ def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]
         "musclewalk_version": __version__,
         "config": asdict(cfg),
         "model": {"nq": model.nq, "nv": model.nv, "muscles": model.nu, "mass_kg": float(model.body_subtreemass[0]),
-                  "rebuilt_equals_committed": identical, "build_s": round(build_s, 3)},
+                  "rebuilt_matches_committed": identical,
+                  "rebuilt_differences": differences, "build_s": round(build_s, 3)},
         "simulation": {"physics": "musclewalk", "simulated_s": cfg.seconds, "wall_s": round(wall, 4),
                        "realtime_factor": round(cfg.seconds / wall, 1), "nan": log.nan, "warnings": log.warnings,
                        "max_penetration_upright_mm": round(1e3 * log.max_penetration(0.6), 2),
                        "final_pelvis_height_m": round(log.pelvis_height[-1], 3)},
     }
+    match_text = ("matches the committed MJCF: every line the same, the fitted MuJoCo muscle curves within 1 % "
+                  "of max isometric force" if identical else
+                  f"DIFFERENT from the committed MJCF in {len(differences)} lines, listed in summary.json")
     lines = [
         f"musclewalk {__version__}; model `{cfg.model}` built from `{osim_path.name}` in {build_s:.2f} s "
-        f"({'identical to' if identical else 'DIFFERENT from'} the committed MJCF).", "",
+        f"({match_text}).", "",
         f"- {model.nu} muscles, {model.nv} DoF in MuJoCo (the free OpenSim coordinates + coupled helper joints), "
         f"mass {model.body_subtreemass[0]:.3f} kg",
         f"- {cfg.seconds} s of standing, excitation {cfg.excitation}: {wall:.3f} s wall "

@@ -5,13 +5,14 @@ import pytest
 
 from musclewalk.cli import main
 from musclewalk.model.assets import MODELS
+from musclewalk.model.build.compare import mjcf_differences
 
 
 @pytest.mark.slow
 def test_model_build_writes_the_committed_file(tmp_path, capsys):
     out = tmp_path / "m.xml"
     assert main(["model", "build", "--osim", str(MODELS["gait14dof22musc_planar"][1]), "--out", str(out)]) == 0
-    assert out.read_text() == MODELS["gait14dof22musc_planar"][0].read_text()
+    assert mjcf_differences(MODELS["gait14dof22musc_planar"][0].read_text(), out.read_text(), 0.01) == []
     assert not list(tmp_path.glob(".*tmp"))
 
 
@@ -37,7 +38,7 @@ def test_demo_end_to_end(tmp_path, capsys):
             "128", "--eval-episodes", "1", "--walker-seconds", "0.4"]
     assert main(args) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["model"]["rebuilt_equals_committed"] is True
+    assert summary["model"]["rebuilt_matches_committed"] is True
     assert summary["simulation"]["nan"] is False and summary["simulation"]["warnings"] == 0
     assert (tmp_path / "standing.mot").read_text().splitlines()[0] == "standing"
     assert "report written to" in capsys.readouterr().out

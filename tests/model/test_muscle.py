@@ -2,6 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from musclewalk.model.build.compare import muscle_force_grid
 from musclewalk.model.muscle import (
     FIT_RANGE,
     Pennation,
@@ -59,10 +60,17 @@ def test_fitted_isometric_force_within_5_percent_of_thelen(osim3d):
 
 
 def test_compiled_actuators_reproduce_the_fit(model3d, osim3d):
-    """The committed model's actuators give the fitted isometric force (engine check, not a re-derivation)."""
+    """The committed model's actuators give the fitted force (engine check, not a re-derivation).
+
+    The fit's parameters move by up to a few 1e-3 between machines (a flat objective); its forces, through
+    MuJoCo's own ``mju_muscleGain`` / ``mju_muscleBias``, agree within 1 % of F0 over the length range and
+    +/- 0.5 m/s."""
     for m in osim3d.muscles:
         p = fit_mujoco_muscle(m)
         a = model3d.actuator(m.name)
-        np.testing.assert_allclose(a.gainprm[:9], p.gainprm, rtol=1e-5)
-        np.testing.assert_allclose(a.biasprm[:9], p.biasprm, rtol=1e-5)
+        np.testing.assert_allclose(a.lengthrange, p.lengthrange, rtol=1e-5)
+        committed = muscle_force_grid(a.gainprm[:9].copy(), a.biasprm[:9].copy(), a.lengthrange.copy())
+        fitted = muscle_force_grid(np.array(p.gainprm), np.array(p.biasprm), a.lengthrange.copy())
+        assert np.abs(committed - fitted).max() <= 0.01 * m.max_isometric_force, m.name
+        assert np.abs(committed).max() >= 0.5 * m.max_isometric_force  # a real muscle, not two zero curves
         assert a.dynprm[:2].tolist() == [0.01, 0.04]

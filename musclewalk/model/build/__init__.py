@@ -8,7 +8,10 @@ over unchanged. Lengths in m, angles in rad, masses in kg, times in s. The stage
   names (:data:`MUSCLE_PARAMETERS`, :data:`THELEN_PARAMETERS`).
 * :mod:`~musclewalk.model.build.geometry`: frames and rotations (MuJoCo's quaternion helpers).
 * :mod:`~musclewalk.model.build.rounding`: the 10-significant-digit rounding of every written number, so that
-  rebuilt files are byte-identical across machines.
+  rebuilt files are byte-identical across machines, except the fitted MuJoCo muscle curves (``gainprm`` /
+  ``biasprm``), whose least-squares fit moves with the machine's floating point.
+* :mod:`~musclewalk.model.build.compare`: :func:`~musclewalk.model.build.compare.mjcf_differences`, a rebuilt
+  MJCF against the committed one: every line the same, the fitted curves' forces within a tolerance.
 * :mod:`~musclewalk.model.build.fitting`: least-squares fits of OpenSim functions (:func:`fit_coupling`,
   :func:`fit_pivot`, :func:`fit_circle`).
 * :mod:`~musclewalk.model.build.joints`: what a CustomJoint becomes. Slide joints for the translation axes
