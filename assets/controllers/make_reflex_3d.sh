@@ -9,9 +9,13 @@
 #   bash assets/controllers/make_reflex_3d.sh --steer   # one more stage -> reflex_3d_1.25_v3_draft2.json: from the
 #       v3 draft with the steering gain cy_f set to 0.15 (reflex_3d_1.25_v3_steer_start.json, parameter version 2),
 #       15 starts of 10 s that move every generation (--phase-jitter), drift and foot-flat weighed more
-#   bash assets/controllers/make_reflex_3d.sh --perturbed GENERATIONS   # from the draft2 file: 6 perturbed starts
-#       of 20 s at reference phase 0.4 (--reset-noise 0.01, fresh perturbations every generation), drift weighed
-#       40 -> runs/r3d_perturbed/best.json at GENERATIONS
+#   bash assets/controllers/make_reflex_3d.sh --perturbed GENERATIONS [DRAWS]   # from the draft2 file: DRAWS
+#       (default 6) perturbed starts of 20 s at reference phase 0.4 (--reset-noise 0.01, fresh perturbations every
+#       generation), drift weighed 40 -> runs/r3d_perturbed/best.json at GENERATIONS (runs/r3d_perturbed_DRAWS
+#       when DRAWS is given)
+#   bash assets/controllers/make_reflex_3d.sh --perturbed-speed GENERATIONS   # from runs/r3d_perturbed_16/best.json
+#       (the stage above with 16 draws, run to generation 77): the same starts, speed weighed 60 instead of 20
+#       -> runs/r3d_perturbed_16_speed/best.json, copied to reflex_3d_1.25_v3_draft3.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -27,9 +31,25 @@ stage() {  # stage NAME SEED GENERATIONS [more optimize options]
     prev="$out/best.json"
 }
 if [[ "${1:-}" == "--perturbed" ]]; then
-    musclewalk control optimize "${cost[@]}" --seed 34 --init-params assets/controllers/reflex_3d_1.25_v3_draft2.json \
-        --sigma0 0.03 --frontal-sigma 0.06 --episode-s 20 --phases 0.4 0.4 0.4 0.4 0.4 0.4 --reset-noise 0.01 \
-        --popsize 16 --drift-weight 40 --flat-weight 40 --generations "$2" --out runs/r3d_perturbed
+    draws="${3:-6}"
+    out=runs/r3d_perturbed
+    seed=34
+    if [[ -n "${3:-}" ]]; then out="runs/r3d_perturbed_$draws"; seed=$((34 + draws)); fi
+    phases=()
+    for ((k = 0; k < draws; k++)); do phases+=(0.4); done
+    musclewalk control optimize "${cost[@]}" --seed "$seed" --init-params assets/controllers/reflex_3d_1.25_v3_draft2.json \
+        --sigma0 0.03 --frontal-sigma 0.06 --episode-s 20 --phases "${phases[@]}" --reset-noise 0.01 \
+        --popsize 16 --drift-weight 40 --flat-weight 40 --generations "$2" --out "$out"
+    exit 0
+fi
+if [[ "${1:-}" == "--perturbed-speed" ]]; then
+    phases=()
+    for ((k = 0; k < 16; k++)); do phases+=(0.4); done
+    musclewalk control optimize "${cost[@]}" --seed 51 --init-params runs/r3d_perturbed_16/best.json \
+        --sigma0 0.02 --frontal-sigma 0.04 --episode-s 20 --phases "${phases[@]}" --reset-noise 0.01 \
+        --popsize 16 --drift-weight 40 --flat-weight 40 --speed-weight 60 --generations "$2" \
+        --out runs/r3d_perturbed_16_speed
+    cp runs/r3d_perturbed_16_speed/best.json assets/controllers/reflex_3d_1.25_v3_draft3.json
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then
