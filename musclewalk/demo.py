@@ -36,7 +36,7 @@ from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.envs import CURRENT_ENV_IDS
 from musclewalk.model.assets import ASSETS_DIR, MODELS, PASSIVE_DROP_CSV
 from musclewalk.model.build import build_xml
-from musclewalk.model.build.compare import mjcf_differences
+from musclewalk.model.build.compare import FITTED_FORCE_TOL, mjcf_differences
 from musclewalk.model.kinematics import coordinate_values, opensim_coordinates
 from musclewalk.model.simulate import constant_excitation, simulate, standing_state
 from musclewalk.model.stepping import ThelenStepper
@@ -97,8 +97,8 @@ def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]
     t0 = time.perf_counter()
     xml = build_xml(osim_path)
     build_s = time.perf_counter() - t0
-    differences = mjcf_differences(xml_path.read_text(), xml, force_tol=0.01)
-    identical = not differences  # every line the same but the fitted curves, within 1 % of F0
+    differences = mjcf_differences(xml_path.read_text(), xml)
+    identical = not differences  # every line the same but the fitted curves, within FITTED_FORCE_TOL of F0
     atomic_write_text(out / f"{cfg.model}.xml", xml)
     model = mujoco.MjModel.from_xml_string(xml)
     data = mujoco.MjData(model)
@@ -127,8 +127,8 @@ def _model_stage(cfg: DemoConfig, out: Path) -> tuple[list[str], dict[str, Any]]
                        "max_penetration_upright_mm": round(1e3 * log.max_penetration(0.6), 2),
                        "final_pelvis_height_m": round(log.pelvis_height[-1], 3)},
     }
-    match_text = ("matches the committed MJCF: every line the same, the fitted MuJoCo muscle curves within 1 % "
-                  "of max isometric force" if identical else
+    match_text = ("matches the committed MJCF: every line the same, the fitted MuJoCo muscle curves within "
+                  f"{100 * FITTED_FORCE_TOL:g} % of max isometric force" if identical else
                   f"DIFFERENT from the committed MJCF in {len(differences)} lines, listed in summary.json")
     lines = [
         f"musclewalk {__version__}; model `{cfg.model}` built from `{osim_path.name}` in {build_s:.2f} s "

@@ -12,7 +12,7 @@ from musclewalk.model.build.compare import mjcf_differences
 def test_model_build_writes_the_committed_file(tmp_path, capsys):
     out = tmp_path / "m.xml"
     assert main(["model", "build", "--osim", str(MODELS["gait14dof22musc_planar"][1]), "--out", str(out)]) == 0
-    assert mjcf_differences(MODELS["gait14dof22musc_planar"][0].read_text(), out.read_text(), 0.01) == []
+    assert mjcf_differences(MODELS["gait14dof22musc_planar"][0].read_text(), out.read_text()) == []  # 1 % of F0
     assert not list(tmp_path.glob(".*tmp"))
 
 

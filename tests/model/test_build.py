@@ -6,7 +6,7 @@ import pytest
 
 from musclewalk.model.assets import MODELS
 from musclewalk.model.build import build_xml, euler_xyz_body_fixed_quat, fit_coupling
-from musclewalk.model.build.compare import mjcf_differences
+from musclewalk.model.build.compare import FITTED_FORCE_TOL, mjcf_differences
 from musclewalk.model.functions import SimmSpline
 
 MUSCLES = ["abd", "add", "hamstrings", "bifemsh", "glut_max", "iliopsoas", "rect_fem", "vasti", "gastroc",
@@ -21,7 +21,8 @@ def test_committed_mjcf_is_the_builder_output(name):
     """Every line identical but the fitted muscle curves, whose forces agree within 1 % of F0 (the fit is machine
     dependent)."""
     xml_path, osim_path = MODELS[name]
-    assert mjcf_differences(xml_path.read_text(), build_xml(osim_path), force_tol=0.01) == []
+    assert FITTED_FORCE_TOL == 0.01
+    assert mjcf_differences(xml_path.read_text(), build_xml(osim_path)) == []
 
 
 def test_counts(model3d, model2d):

@@ -2,7 +2,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from musclewalk.model.build.compare import muscle_force_grid
+from musclewalk.model.build.compare import FITTED_FORCE_TOL, muscle_force_grid
 from musclewalk.model.muscle import (
     FIT_RANGE,
     Pennation,
@@ -71,6 +71,6 @@ def test_compiled_actuators_reproduce_the_fit(model3d, osim3d):
         np.testing.assert_allclose(a.lengthrange, p.lengthrange, rtol=1e-5)
         committed = muscle_force_grid(a.gainprm[:9].copy(), a.biasprm[:9].copy(), a.lengthrange.copy())
         fitted = muscle_force_grid(np.array(p.gainprm), np.array(p.biasprm), a.lengthrange.copy())
-        assert np.abs(committed - fitted).max() <= 0.01 * m.max_isometric_force, m.name
+        assert np.abs(committed - fitted).max() <= FITTED_FORCE_TOL * m.max_isometric_force, m.name
         assert np.abs(committed).max() >= 0.5 * m.max_isometric_force  # a real muscle, not two zero curves
         assert a.dynprm[:2].tolist() == [0.01, 0.04]

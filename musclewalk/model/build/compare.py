@@ -21,6 +21,9 @@ import mujoco
 import numpy as np
 
 FITTED_ATTRIBUTES = ("gainprm", "biasprm")
+#: How far a rebuilt file's fitted muscle forces may move from the committed file's: a fraction of each muscle's
+#: max isometric force (the fit moves by up to 0.33 % between the machines measured)
+FITTED_FORCE_TOL = 0.01
 _ATTRIBUTE = re.compile(r'(\w+)="([^"]*)"')
 
 
@@ -59,11 +62,11 @@ def _actuator_difference(expected: str, actual: str) -> float | None:
     return float(np.max(np.abs(grids[0] - grids[1]))) / fmax
 
 
-def mjcf_differences(expected: str, actual: str, force_tol: float = 0.005) -> list[str]:
+def mjcf_differences(expected: str, actual: str, force_tol: float = FITTED_FORCE_TOL) -> list[str]:
     """What differs between two MJCF texts beyond the fitted muscle curves' tolerance; empty if equivalent.
 
-    ``force_tol`` is a fraction of each muscle's max isometric force (default 0.5 %). Each entry names the
-    line number (1-based) and, for an actuator, its name and the force difference.
+    ``force_tol`` is a fraction of each muscle's max isometric force (default :data:`FITTED_FORCE_TOL`). Each
+    entry names the line number (1-based) and, for an actuator, its name and the force difference.
     """
     e_lines, a_lines = expected.splitlines(), actual.splitlines()
     if len(e_lines) != len(a_lines):
