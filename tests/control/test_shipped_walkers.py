@@ -29,19 +29,19 @@ def test_shipped_walker_walks(name, seconds, phases):
 
 
 def test_draft3_walks_straight_from_perturbed_starts():
-    """draft3 (tuned on 16 perturbed starts at phase 0.4): from reset seeds 0 and 3 of the perturbed protocol it
-    walks 20 s at 1.15-1.35 m/s and its pelvis stays within 0.3 m of its start sideways (README: 0.17-0.24 m on
+    """draft3 (tuned on 16 perturbed starts at phase 0.4), on the perturbed protocol of ``control evaluate``
+    (reset seeds 0 and 3): it walks 20 s at 1.15-1.35 m/s with a lateral drift under 0.3 m (README: 0.17-0.24 m on
     seeds 0-4; draft2 drifts 0.48 m from seed 3)."""
-    import numpy as np
+    from musclewalk.control.gait import evaluate_params
 
-    p = ReflexParams.load(CONTROLLERS / "reflex_3d_1.25_v3_draft3.json")
-    kwargs = dict(p.env_kwargs, reset_noise_scale=0.01)
-    for seed in (0, 3):
-        rec = run_episode(p, p.env_id, kwargs, 20.0, 0.4, reset_seed=seed)
-        speed = (rec.x[-1] - rec.x[0]) / rec.duration
-        assert not rec.fell and rec.duration == pytest.approx(20.0), (seed, rec.duration)
-        assert 1.15 < speed < 1.35, (seed, speed)
-        assert float(np.max(np.abs(rec.z - rec.z[0]))) < 0.3, seed
+    res = evaluate_params(CONTROLLERS / "reflex_3d_1.25_v3_draft3.json", seconds=20.0, phases=(0.4,),
+                          reset_noise=0.01, reset_seeds=(0, 3))
+    for e in res["episodes"]:
+        seed = e["reset_seed"]
+        assert not e["fell"] and e["duration"] == pytest.approx(20.0), (seed, e["duration"])
+        assert 1.15 < e["speed"] < 1.35, (seed, e["speed"])
+        assert e["lateral_drift"] < 0.3, (seed, e["lateral_drift"])
+    assert [e["reset_seed"] for e in res["episodes"]] == [0, 3]
 
 
 def test_footflat_walker_stands_on_heel_and_toes():
