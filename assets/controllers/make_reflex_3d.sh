@@ -30,25 +30,24 @@ stage() {  # stage NAME SEED GENERATIONS [more optimize options]
         --out "$out"
     prev="$out/best.json"
 }
-if [[ "${1:-}" == "--perturbed" ]]; then
-    draws="${3:-6}"
-    out=runs/r3d_perturbed
-    seed=34
-    if [[ -n "${3:-}" ]]; then out="runs/r3d_perturbed_$draws"; seed=$((34 + draws)); fi
-    phases=()
+perturbed() {  # perturbed SEED INIT OUT GENERATIONS DRAWS SIGMA0 FRONTAL_SIGMA [more optimize options]
+    local seed="$1" init="$2" out="$3" gens="$4" draws="$5" sigma="$6" fsigma="$7" phases=() k
+    shift 7
     for ((k = 0; k < draws; k++)); do phases+=(0.4); done
-    musclewalk control optimize "${cost[@]}" --seed "$seed" --init-params assets/controllers/reflex_3d_1.25_v3_draft2.json \
-        --sigma0 0.03 --frontal-sigma 0.06 --episode-s 20 --phases "${phases[@]}" --reset-noise 0.01 \
-        --popsize 16 --drift-weight 40 --flat-weight 40 --generations "$2" --out "$out"
+    musclewalk control optimize "${cost[@]}" --seed "$seed" --init-params "$init" \
+        --sigma0 "$sigma" --frontal-sigma "$fsigma" --episode-s 20 --phases "${phases[@]}" --reset-noise 0.01 \
+        --popsize 16 --drift-weight 40 --flat-weight 40 "$@" --generations "$gens" --out "$out"
+}
+if [[ "${1:-}" == "--perturbed" ]]; then
+    if [[ -n "${3:-}" ]]; then
+        perturbed $((34 + $3)) assets/controllers/reflex_3d_1.25_v3_draft2.json "runs/r3d_perturbed_$3" "$2" "$3" 0.03 0.06
+    else
+        perturbed 34 assets/controllers/reflex_3d_1.25_v3_draft2.json runs/r3d_perturbed "$2" 6 0.03 0.06
+    fi
     exit 0
 fi
 if [[ "${1:-}" == "--perturbed-speed" ]]; then
-    phases=()
-    for ((k = 0; k < 16; k++)); do phases+=(0.4); done
-    musclewalk control optimize "${cost[@]}" --seed 51 --init-params runs/r3d_perturbed_16/best.json \
-        --sigma0 0.02 --frontal-sigma 0.04 --episode-s 20 --phases "${phases[@]}" --reset-noise 0.01 \
-        --popsize 16 --drift-weight 40 --flat-weight 40 --speed-weight 60 --generations "$2" \
-        --out runs/r3d_perturbed_16_speed
+    perturbed 51 runs/r3d_perturbed_16/best.json runs/r3d_perturbed_16_speed "$2" 16 0.02 0.04 --speed-weight 60
     cp runs/r3d_perturbed_16_speed/best.json assets/controllers/reflex_3d_1.25_v3_draft3.json
     exit 0
 fi
