@@ -16,6 +16,9 @@
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-speed GENERATIONS   # from runs/r3d_perturbed_16/best.json
 #       (the stage above with 16 draws, run to generation 77): the same starts, speed weighed 60 instead of 20
 #       -> runs/r3d_perturbed_16_speed/best.json, copied to reflex_3d_1.25_v3_draft3.json
+#   bash assets/controllers/make_reflex_3d.sh --perturbed-heel GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
+#       same starts and speed weight, the foot's pitch at heel strike below 0.1 rad charged 100 per rad (--heel-weight)
+#       -> runs/r3d_perturbed_16_heel/best.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -49,6 +52,11 @@ fi
 if [[ "${1:-}" == "--perturbed-speed" ]]; then
     perturbed 51 runs/r3d_perturbed_16/best.json runs/r3d_perturbed_16_speed "$2" 16 0.02 0.04 --speed-weight 60
     cp runs/r3d_perturbed_16_speed/best.json assets/controllers/reflex_3d_1.25_v3_draft3.json
+    exit 0
+fi
+if [[ "${1:-}" == "--perturbed-heel" ]]; then
+    perturbed 61 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_16_heel "$2" 16 0.015 0.03 \
+        --speed-weight 60 --heel-weight 100 --heel-pitch 0.1
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then

@@ -18,6 +18,9 @@ its cost (:func:`episode_cost`) is
     + yaw_weight max_t |yaw(t) - yaw(0)|            pelvis heading excursion (rad; 3-D)
     + flat_weight |flat_fraction - 0.4|             share of stance with heel and toes both loaded, mean over
                                                     feet (humans: foot flat from ~15 % to ~55 % of stance)
+    + heel_weight mean_strikes [heel_pitch - pitch]+ how far the foot lands short of toes-up by heel_pitch (rad;
+                                                    pitch: the calcaneus' angle about z at each heel strike, as
+                                                    ``control evaluate``'s heel-strike-first share reads it)
 
 and the candidate's cost is the mean over its starts. With ``phase_jitter`` j > 0 the starts are drawn anew
 every generation (:func:`generation_phases`: each phase moved by U(-j, j) of a cycle, one draw for the whole
@@ -154,6 +157,11 @@ class OptimizeConfig:
         "help": "cost per unit of |foot-flat fraction of stance - 0.4| (heel and toe spheres both loaded; 0: off)"})
     yaw_weight: float = field(default=0.0, metadata={
         "help": "cost per rad of the largest pelvis yaw (heading) excursion from the start (3-D; 0: off)"})
+    heel_weight: float = field(default=0.0, metadata={
+        "help": "cost per rad of the mean shortfall of the foot's pitch at heel strike below heel_pitch (a foot "
+                "landing flat or toes first pays; 0: off)"})
+    heel_pitch: float = field(default=0.1, metadata={
+        "help": "foot pitch at heel strike (rad, toes up; calcaneus angle about z) that costs nothing"})
     frontal_assist: float = field(default=0.0, metadata={
         "help": "3-D curriculum: the env's virtual frontal-plane assistance (WalkConfig.frontal_assist; 1: nearly "
                 "planar) during the episodes; tune again at 0 before calling the result a walk"})
@@ -179,7 +187,7 @@ class OptimizeConfig:
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
                      "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist",
-                     "clock_weight"):
+                     "clock_weight", "heel_weight", "heel_pitch"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -261,6 +269,8 @@ class EpisodeRecord:
         yaw: pelvis rotation (heading, rad), steps 0..n (empty: not recorded, or planar).
         foot_loads: ``{"heel_r": (n,) N, "toe_r": ..., "heel_l": ..., "toe_l": ...}`` normal force on the heel
             sphere and on the toe spheres together (empty: not recorded).
+        foot_pitch: ``{"r": (n,) rad, "l": ...}`` the calcaneus' angle about z (toes up > 0) on the same steps as
+            the ground reactions (empty: not recorded).
     """
 
     dt: float
@@ -276,6 +286,7 @@ class EpisodeRecord:
     z: FloatArray = field(default_factory=lambda: np.zeros(0))
     yaw: FloatArray = field(default_factory=lambda: np.zeros(0))
     foot_loads: dict[str, FloatArray] = field(default_factory=dict)
+    foot_pitch: dict[str, FloatArray] = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -302,6 +313,8 @@ class EpisodeResult:
     clock_rmse: float = float("nan")
     #: The env's reset seed (it draws the start's perturbation when ``reset_noise`` > 0).
     reset_seed: int = 0
+    #: Mean shortfall (rad) of the foot's pitch at heel strike below ``heel_pitch``, mean over the feet.
+    heel_shortfall: float = float("nan")
 
 
 #: A sphere counts as loaded above this normal force (N).
@@ -319,6 +332,21 @@ def flat_fraction(rec: EpisodeRecord) -> float:
         heel, toe = rec.foot_loads[f"heel_{s}"] > SPHERE_LOAD, rec.foot_loads[f"toe_{s}"] > SPHERE_LOAD
         stance = heel | toe
         out.append(float(np.sum(heel & toe) / np.sum(stance)) if stance.any() else 0.0)
+    return float(np.mean(out))
+
+
+def heel_shortfall(rec: EpisodeRecord, heel_pitch: float) -> float:
+    """Mean over heel strikes of ``max(heel_pitch - pitch, 0)`` (rad), mean over the feet: how far the foot lands
+    short of toes-up by ``heel_pitch``. Strikes as :func:`step_symmetry` finds them, the pitch interpolated at each;
+    NaN without a recorded pitch, ``heel_pitch`` (the whole) for a foot without strikes."""
+    if not rec.foot_pitch:
+        return float("nan")
+    t = np.arange(len(rec.grf_r)) * rec.dt
+    out = []
+    for s, grf in (("r", rec.grf_r), ("l", rec.grf_l)):
+        st = heel_strikes_from_grf(t, grf)
+        pitch = np.interp(st, t, rec.foot_pitch[s]) if st.size else np.zeros(0)
+        out.append(float(np.mean(np.maximum(heel_pitch - pitch, 0.0))) if st.size else float(heel_pitch))
     return float(np.mean(out))
 
 
@@ -393,6 +421,9 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     cost += cfg.drift_weight * drift + cfg.yaw_weight * yaw
     if cfg.flat_weight > 0:
         cost += cfg.flat_weight * abs((0.0 if math.isnan(flat) else flat) - TARGET_FLAT)
+    heel = heel_shortfall(rec, cfg.heel_pitch)
+    if cfg.heel_weight > 0:
+        cost += cfg.heel_weight * (cfg.heel_pitch if math.isnan(heel) else heel)
     g_rmse, sf = float("nan"), float("nan")
     c_rmse = float("nan")
     if cfg.clock_weight > 0:
@@ -409,7 +440,7 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
     return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
-                         drift, yaw, flat, c_rmse, int(reset_seed))
+                         drift, yaw, flat, c_rmse, int(reset_seed), heel)
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}
@@ -479,9 +510,10 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
     ix, iz = p.coordinates.index("pelvis_tx"), p.coordinates.index("pelvis_tz")
     iy = p.coordinates.index("pelvis_rotation") if "pelvis_rotation" in p.free_coordinates else None
     act, torso = L["muscle_activation"].slice, L.index("body_pos_rot", "torso.z")
+    ipr, ipl = L.index("body_pos_rot", "calcn_r.z"), L.index("body_pos_rot", "calcn_l.z")
     fr, fl = L.index("foot_r_force", "y"), L.index("foot_l_force", "y")
     q0 = p.coordinate_values()
-    x, z, lean, eff, gr, gl = [q0[ix]], [q0[iz]], [], [], [], []
+    x, z, lean, eff, gr, gl, pr, pl = [q0[ix]], [q0[iz]], [], [], [], [], [], []
     yaw = [q0[iy]] if iy is not None else []
     spheres = p.contact_spheres
     groups = {f"{k}_{s}": np.array([n.startswith(f"{s}_{k}") for n in spheres]) for s in "rl" for k in ("heel", "toe")}
@@ -513,13 +545,16 @@ def run_episode(params: ReflexParams, env_id: str, env_kwargs: dict[str, Any], e
         loads.append(p.sphere_loads())
         gr.append(float(obs[fr]))
         gl.append(float(obs[fl]))
+        pr.append(float(obs[ipr]))
+        pl.append(float(obs[ipl]))
         joints.append(obs[jidx])
     jarr = np.asarray(joints, dtype=np.float64).reshape(-1, len(jnames))
     larr = np.asarray(loads, dtype=np.float64).reshape(-1, len(spheres))
     return EpisodeRecord(float(u.dt), steps * float(u.dt), bool(terminated), np.asarray(x), np.asarray(lean),
                          np.asarray(eff), np.asarray(gr), np.asarray(gl), unstable,
                          {n: jarr[:, k] for k, n in enumerate(jnames)}, np.asarray(z), np.asarray(yaw),
-                         {g: (larr[:, sel].sum(axis=1) if len(larr) else np.zeros(0)) for g, sel in groups.items()})
+                         {g: (larr[:, sel].sum(axis=1) if len(larr) else np.zeros(0)) for g, sel in groups.items()},
+                         {"r": np.asarray(pr), "l": np.asarray(pl)})
 
 
 def generation_phases(cfg: OptimizeConfig, generation: int) -> tuple[float, ...]:

@@ -43,6 +43,10 @@ class WalkConfig:
     min_pelvis_height: float = field(default=0.6, metadata={"help": "terminate when the pelvis origin is lower (m)"})
     init: str = field(default="default", metadata={
         "help": "'default': OpenSim default pose, feet on the ground; 'reference': reference at a random phase"})
+    init_phase: float | None = field(default=None, metadata={
+        "help": "with init='reference': the reference phase (cycles, [0, 1)) every reset starts at, as "
+                "reset(options={'phase': p}) does for one (with reset_noise_scale: perturbed starts of one phase); "
+                "None: a uniformly random phase"})
     init_activation: float = field(default=0.0, metadata={
         "help": "every muscle's activation at reset (0..1; the fibres start in equilibrium with it where tendons "
                 "are elastic). A reflex controller's positive force feedback needs > 0 to start (e.g. 0.05)"})
@@ -87,6 +91,9 @@ class WalkConfig:
             raise ValueError(f"init must be 'default' or 'reference', got {self.init!r}")
         if self.physics not in PHYSICS:
             raise ValueError(f"physics must be {' or '.join(map(repr, PHYSICS))}, got {self.physics!r}")
+        if self.init_phase is not None and not (isinstance(self.init_phase, (int, float))
+                                                and math.isfinite(self.init_phase) and 0.0 <= self.init_phase < 1.0):
+            raise ValueError(f"init_phase must be in [0, 1) cycles or None, got {self.init_phase!r}")
         if not (math.isfinite(self.init_activation) and 0.0 <= self.init_activation <= 1.0):
             raise ValueError(f"init_activation must be in [0, 1], got {self.init_activation!r}")
         if self.max_tracking_rmse is not None and not (math.isfinite(self.max_tracking_rmse)

@@ -212,7 +212,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     ``init='reference'``: the reference cycle at a uniformly random phase, with its velocities (reference state
     initialisation), feet on the ground. Every muscle starts at activation ``init_activation`` (default 0).
     ``reset_noise_scale`` adds uniform noise to the rotational coordinates
-    and their speeds. ``reset(options={"phase": p})`` fixes the phase.
+    and their speeds. ``init_phase`` fixes the phase of every reset (a start protocol: one phase, perturbed by
+    the reset noise), ``reset(options={"phase": p})`` the phase of one.
 
     ## Episode end
     Terminated when the pelvis origin is below ``min_pelvis_height`` (0.6 m), or, with ``max_tracking_rmse``
@@ -314,6 +315,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         options = options or {}
         if "phase" in options:
             phase = float(options["phase"]) % 1.0
+        elif cfg.init == "reference" and cfg.init_phase is not None:
+            phase = cfg.init_phase  # as options={"phase": init_phase}: no draw, the same start for the same seed
         else:
             phase = float(self.np_random.uniform()) if cfg.init == "reference" else 0.0
         self._phase0 = phase

@@ -161,7 +161,8 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
                    round_index: int = 0) -> Demonstrations:
     """Roll out the reflex controller of ``params`` in ``env_id`` with the run's ``env_kwargs`` (over the
     parameter file's own, e.g. its ``init_activation``), from ``episodes`` reference phases spread evenly over
-    the cycle, each for up to ``max_steps`` control steps.
+    the cycle (or, when ``env_kwargs`` fix ``init_phase``, from that phase with reset seeds ``seed + e``: perturbed
+    starts where the env has a ``reset_noise_scale``), each for up to ``max_steps`` control steps.
 
     With ``learner`` (observation -> action in the policy's action space) the learner acts and the controller,
     fed the same observations, only labels them: the states a cloned policy visits, with the expert's answers
@@ -185,7 +186,8 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
         u: Any = env.unwrapped  # the walking env behind the wrappers
         vx = u.observation_layout.index("joint_vel", "pelvis_tx")
         for e in range(episodes):
-            obs, _ = env.reset(seed=seed + e, options={"phase": e / episodes})
+            fixed = kw.get("init_phase") is not None
+            obs, _ = env.reset(seed=seed + e, options=None if fixed else {"phase": e / episodes})
             controller.reset(env, np.random.default_rng(seed + e))
             rewards, v = [], []
             done = False

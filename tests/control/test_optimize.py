@@ -13,6 +13,7 @@ from musclewalk.control.optimize import (
     episode_cost,
     flat_fraction,
     gait_terms,
+    heel_shortfall,
     optimize,
     read_log,
 )
@@ -88,6 +89,29 @@ def test_yaw_and_foot_flat_terms_by_hand():
     assert math.isnan(flat_fraction(base))
     assert episode_cost(base, OptimizeConfig(speed=1.0, effort_weight=0, symmetry_weight=0, flat_weight=10.0)
                         ).cost == pytest.approx(10.0 * 0.4)
+
+
+def test_heel_pitch_term_by_hand():
+    base = record()  # strikes: right at t = 0 (the reset build-up, no strike), 1, 2, 3 s; left at 0.5, 1.5, ...
+    t = np.arange(len(base.grf_r)) * base.dt
+    # right foot lands toes-up 0.15 rad (no shortfall below 0.1), then flat (0.1), then toes first (-0.05 -> 0.15);
+    # the left foot always 0.04 rad toes-up (0.06 short)
+    pr = np.select([t < 1.5, t < 2.5], [0.15, 0.0], -0.05)
+    rec = EpisodeRecord(base.dt, base.horizon_s, False, base.x, base.lean, base.effort, base.grf_r, base.grf_l,
+                        False, base.joints, foot_pitch={"r": pr, "l": np.full(len(t), 0.04)})
+    assert heel_shortfall(rec, 0.1) == pytest.approx(((0.0 + 0.1 + 0.15) / 3 + 0.06) / 2)
+    cfg = OptimizeConfig(speed=1.0, effort_weight=0, symmetry_weight=0, heel_weight=100.0, heel_pitch=0.1)
+    r = episode_cost(rec, cfg)
+    assert r.heel_shortfall == pytest.approx(heel_shortfall(rec, 0.1))
+    assert r.cost == pytest.approx(100.0 * heel_shortfall(rec, 0.1))
+    assert episode_cost(rec, OptimizeConfig(speed=1.0, effort_weight=0, symmetry_weight=0)).cost == pytest.approx(0)
+    # not recorded: NaN, charged the whole heel_pitch; a foot without strikes: the whole heel_pitch too
+    assert math.isnan(heel_shortfall(base, 0.1)) and episode_cost(base, cfg).cost == pytest.approx(10.0)
+    still = EpisodeRecord(base.dt, base.horizon_s, False, base.x, base.lean, base.effort, base.grf_r,
+                          np.zeros(len(t)), False, base.joints, foot_pitch=rec.foot_pitch)
+    assert heel_shortfall(still, 0.1) == pytest.approx(((0.0 + 0.1 + 0.15) / 3 + 0.1) / 2)
+    with pytest.raises(ValueError, match="heel_weight must be finite and >= 0"):
+        OptimizeConfig(heel_weight=-1.0)
 
 
 def test_frontal_assist_reaches_the_env_only_when_set():

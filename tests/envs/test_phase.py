@@ -87,3 +87,22 @@ def test_a_reference_in_degrees_flagged_as_radians_is_refused(tmp_path):
     good = tmp_path / "walk.mot"
     write_mot(good, t)
     gym.make(ENV, reference=str(good)).close()  # the same motion with the right flag is accepted
+
+
+def test_init_phase_fixes_every_reset_as_the_phase_option_does_one():
+    """init_phase: every reset starts at that phase and, for a reset seed, from exactly the start that
+    reset(seed, options={"phase": p}) gives (the reset noise drawn the same way); the option still overrides."""
+    fixed = gym.make(ENV, init="reference", init_phase=0.4, reset_noise_scale=0.01)
+    free = gym.make(ENV, init="reference", reset_noise_scale=0.01)
+    starts = []
+    for seed in (0, 1):
+        obs, info = fixed.reset(seed=seed)
+        ref, rinfo = free.reset(seed=seed, options={"phase": 0.4})
+        assert info["phase"] == pytest.approx(0.4) and rinfo["phase"] == pytest.approx(0.4)
+        np.testing.assert_array_equal(obs, ref)
+        starts.append(obs)
+    assert not np.array_equal(starts[0], starts[1])  # the noise differs by seed
+    assert fixed.reset(seed=0, options={"phase": 0.7})[1]["phase"] == pytest.approx(0.7)
+    assert free.reset(seed=0)[1]["phase"] != pytest.approx(0.4)
+    with pytest.raises(ValueError, match="init_phase must be in"):
+        gym.make(ENV, init="reference", init_phase=1.0)

@@ -96,3 +96,22 @@ def test_cloning_fits_the_reflex_walker(tmp_path):
     np.testing.assert_allclose(obs, d.observations[5], rtol=1e-5, atol=1e-5)
     env.close()
     assert load_run(run).model.num_timesteps == 64
+
+
+def test_collect_reflex_keeps_a_fixed_start_phase():
+    """With init_phase in the run's env kwargs the demonstrations start from that phase, perturbed per reset seed
+    (seed + e), instead of phases spread over the cycle: episode e's first observation is the env's start at
+    reset(seed + e) with the phase option."""
+    kw = {"init_phase": 0.4, "reset_noise_scale": 0.01}
+    d = demo.collect_reflex(REFLEX, "musclewalk/Walk2D-v2", kw, action_transform="clip", episodes=2, max_steps=3,
+                            gamma=0.99, seed=5)
+    assert d.episode_lengths.tolist() == [3, 3]
+    env = make_env("musclewalk/Walk2D-v2", {"init": "reference", "init_activation": 0.05, **kw},
+                   max_episode_steps=3)
+    for e in range(2):
+        obs, info = env.reset(seed=5 + e, options={"phase": 0.4})
+        np.testing.assert_array_equal(obs, d.observations[3 * e])
+    spread = demo.collect_reflex(REFLEX, "musclewalk/Walk2D-v2", {"reset_noise_scale": 0.01},
+                                 action_transform="clip", episodes=2, max_steps=3, gamma=0.99, seed=5)
+    assert not np.array_equal(spread.observations[3], d.observations[3])  # phase 0.5 there
+    env.close()
