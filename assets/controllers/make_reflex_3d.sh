@@ -19,6 +19,9 @@
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-heel GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
 #       same starts and speed weight, the foot's pitch at heel strike below 0.1 rad charged 100 per rad (--heel-weight)
 #       -> runs/r3d_perturbed_16_heel/best.json
+#   bash assets/controllers/make_reflex_3d.sh --perturbed-noise GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
+#       cost of --perturbed-heel, every excitation perturbed by Gaussian noise of sd 0.02 (--excitation-noise; draft3
+#       falls within 1.3-5 s under it) -> runs/r3d_perturbed_16_noise/best.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -57,6 +60,11 @@ fi
 if [[ "${1:-}" == "--perturbed-heel" ]]; then
     perturbed 61 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_16_heel "$2" 16 0.015 0.03 \
         --speed-weight 60 --heel-weight 100 --heel-pitch 0.1
+    exit 0
+fi
+if [[ "${1:-}" == "--perturbed-noise" ]]; then
+    perturbed 62 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_16_noise "$2" 16 0.02 0.04 \
+        --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --excitation-noise 0.02
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Issue 12's time-to-find test for the 3-D walk: from the nominal parameters (all ones) to a 3-D walker on the
+# perturbed protocol (reference phase 0.4, reset noise 0.01) within 60 minutes of wall time on 2 cores, each stage
+# stopped by its --max-minutes (no stage is stopped by hand), each starting from the previous stage's best:
+#
+#   stage 0  2-D from nominal (the command of reflex_2d_1.25_v2_from_nominal.json: 3 starts of 10 s, 100 generations)
+#   stage 1-3  3-D with the frontal-plane assistance of the curriculum at 0.5, 0.15, 0.04 (WalkConfig.frontal_assist),
+#            8 perturbed starts of 10 s at phase 0.4
+#   stage 4  3-D without assistance, the same starts
+#   stage 5  16 perturbed starts of 20 s at phase 0.4, drift, foot-flat, speed and heel-strike terms weighed up
+#            (the cost of make_reflex_3d.sh --perturbed-heel)
+#
+# Run from the repository root with the package installed; run folders land in runs/f3d_* (resumable: re-run).
+#
+#   bash assets/controllers/make_reflex_3d_fast.sh [RUNS_PREFIX]   # default runs/f3d
+set -euo pipefail
+pre="${1:-runs/f3d}"
+cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
+      --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
+eight=(--episode-s 10 --phases 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 --reset-noise 0.01)
+sixteen=(--episode-s 20 --phases 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 0.4 --reset-noise 0.01)
+start=$(date +%s)
+musclewalk control optimize --env Walk2D --speed 1.25 --seed 5 --sigma0 0.15 --popsize 16 --max-minutes 15 \
+    --episode-s 10 --phases 0.0 0.4 0.8 --init-activation 0.05 --lean-weight 50 --stance-weight 30 \
+    --gait-weight 0.2 --flat-weight 30 --workers 2 --out "${pre}_2d"
+prev="${pre}_2d/best.json"
+stage() {  # stage NAME SEED MINUTES [more optimize options]
+    local out="${pre}_$1" seed="$2" mins="$3"
+    shift 3
+    musclewalk control optimize "${cost[@]}" --seed "$seed" --init-params "$prev" --generations 1000 \
+        --max-minutes "$mins" "$@" --out "$out"
+    prev="$out/best.json"
+    echo "stage $1 done after $(( ($(date +%s) - start) / 60 )) min of wall time"
+}
+#     name       seed min  assistance             CMA-ES step sizes
+stage assist_0.5  71  4    --frontal-assist 0.5   --sigma0 0.08 --frontal-sigma 0.3  "${eight[@]}" --popsize 16
+stage assist_0.15 72  5    --frontal-assist 0.15  --sigma0 0.06 --frontal-sigma 0.2  "${eight[@]}" --popsize 16
+stage assist_0.04 73  5    --frontal-assist 0.04  --sigma0 0.05 --frontal-sigma 0.15 "${eight[@]}" --popsize 16
+stage free        74  10                          --sigma0 0.05 --frontal-sigma 0.15 "${eight[@]}" --popsize 16
+stage perturbed   75  25                          --sigma0 0.03 --frontal-sigma 0.06 "${sixteen[@]}" --popsize 16 \
+    --drift-weight 40 --flat-weight 40 --speed-weight 60 --heel-weight 100 --heel-pitch 0.1
+echo "all stages after $(( ($(date +%s) - start) / 60 )) min of wall time: $prev"
