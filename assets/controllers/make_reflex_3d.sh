@@ -18,10 +18,10 @@
 #       -> runs/r3d_perturbed_16_speed/best.json, copied to reflex_3d_1.25_v3_draft3.json
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-heel GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
 #       same starts and speed weight, the foot's pitch at heel strike below 0.1 rad charged 100 per rad (--heel-weight)
-#       -> runs/r3d_perturbed_16_heel/best.json
+#       -> runs/r3d_perturbed_16_heel/best.json (measured, not shipped: README, draft3 section)
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-noise GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
 #       cost of --perturbed-heel, every excitation perturbed by Gaussian noise of sd 0.02 (--excitation-noise; draft3
-#       falls within 1.3-5 s under it) -> runs/r3d_perturbed_16_noise/best.json
+#       falls within 1.3-5 s under it) -> runs/r3d_perturbed_16_noise/best.json (measured, not shipped: README)
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)

@@ -4,11 +4,14 @@
 # stopped by its --max-minutes (no stage is stopped by hand), each starting from the previous stage's best:
 #
 #   stage 0  2-D from nominal (the command of reflex_2d_1.25_v2_from_nominal.json: 3 starts of 10 s, 100 generations)
-#   stage 1-3  3-D with the frontal-plane assistance of the curriculum at 0.5, 0.15, 0.04 (WalkConfig.frontal_assist),
-#            8 perturbed starts of 10 s at phase 0.4
-#   stage 4  3-D without assistance, the same starts
-#   stage 5  16 perturbed starts of 20 s at phase 0.4, drift, foot-flat, speed and heel-strike terms weighed up
+#   stage 1-4  3-D with the frontal-plane assistance of the curriculum at 0.5, 0.25, 0.1, 0.04
+#            (WalkConfig.frontal_assist), 8 perturbed starts of 10 s at phase 0.4
+#   stage 5  3-D without assistance, the same starts
+#   stage 6  16 perturbed starts of 20 s at phase 0.4, drift, foot-flat, speed and heel-strike terms weighed up
 #            (the cost of make_reflex_3d.sh --perturbed-heel)
+#
+# Measured 2026-12-22 (assets/controllers/README.md, "The 60-minute test"): the walk is lost between assistance 0.25 and
+# 0.1, and the run was stopped after stage 5 (34.5 min of evaluation), its best falling within 5 s: the test is not met.
 #
 # Run from the repository root with the package installed; run folders land in runs/f3d_* (resumable: re-run).
 #
@@ -25,18 +28,19 @@ musclewalk control optimize --env Walk2D --speed 1.25 --seed 5 --sigma0 0.15 --p
     --gait-weight 0.2 --flat-weight 30 --workers 2 --out "${pre}_2d"
 prev="${pre}_2d/best.json"
 stage() {  # stage NAME SEED MINUTES [more optimize options]
-    local out="${pre}_$1" seed="$2" mins="$3"
+    local name="$1" out="${pre}_$1" seed="$2" mins="$3"
     shift 3
     musclewalk control optimize "${cost[@]}" --seed "$seed" --init-params "$prev" --generations 1000 \
         --max-minutes "$mins" "$@" --out "$out"
     prev="$out/best.json"
-    echo "stage $1 done after $(( ($(date +%s) - start) / 60 )) min of wall time"
+    echo "stage $name done after $(( ($(date +%s) - start) / 60 )) min of wall time"
 }
 #     name       seed min  assistance             CMA-ES step sizes
 stage assist_0.5  71  4    --frontal-assist 0.5   --sigma0 0.08 --frontal-sigma 0.3  "${eight[@]}" --popsize 16
-stage assist_0.15 72  5    --frontal-assist 0.15  --sigma0 0.06 --frontal-sigma 0.2  "${eight[@]}" --popsize 16
-stage assist_0.04 73  5    --frontal-assist 0.04  --sigma0 0.05 --frontal-sigma 0.15 "${eight[@]}" --popsize 16
-stage free        74  10                          --sigma0 0.05 --frontal-sigma 0.15 "${eight[@]}" --popsize 16
-stage perturbed   75  25                          --sigma0 0.03 --frontal-sigma 0.06 "${sixteen[@]}" --popsize 16 \
+stage assist_0.25 72  5    --frontal-assist 0.25  --sigma0 0.06 --frontal-sigma 0.2  "${eight[@]}" --popsize 16
+stage assist_0.1  73  6    --frontal-assist 0.1   --sigma0 0.06 --frontal-sigma 0.2  "${eight[@]}" --popsize 16
+stage assist_0.04 74  5    --frontal-assist 0.04  --sigma0 0.05 --frontal-sigma 0.15 "${eight[@]}" --popsize 16
+stage free        75  8                           --sigma0 0.05 --frontal-sigma 0.15 "${eight[@]}" --popsize 16
+stage perturbed   76  20                          --sigma0 0.03 --frontal-sigma 0.06 "${sixteen[@]}" --popsize 16 \
     --drift-weight 40 --flat-weight 40 --speed-weight 60 --heel-weight 100 --heel-pitch 0.1
 echo "all stages after $(( ($(date +%s) - start) / 60 )) min of wall time: $prev"
