@@ -68,3 +68,26 @@ def test_clock_walker_keeps_the_reference_clock():
         assert not rec.fell and 1.1 < (rec.x[-1] - rec.x[0]) / rec.duration < 1.35, name
         rmse[name] = clock_rmse(rec, 0.2, ref)
     assert rmse["reflex_2d_1.25_v2_clock.json"] < 16.0 < 20.0 < rmse["reflex_2d_1.25_v2_footflat.json"]
+
+
+def test_optimizer_reads_the_strike_pitch_as_control_evaluate_does():
+    """control optimize's heel term and control evaluate's heel-strike-first share read the same foot pitch at the
+    same strikes: on draft3's perturbed start with reset seed 4, where evaluate finds one left strike of 22 landing
+    toes-first, run_episode's record gives the same share, and the shortfall below 0.1 rad is charged."""
+    import numpy as np
+
+    from musclewalk.control.gait import evaluate_params
+    from musclewalk.control.optimize import heel_shortfall
+    from musclewalk.motion.gait_metrics import heel_strikes_from_grf
+
+    name = CONTROLLERS / "reflex_3d_1.25_v3_draft3.json"
+    e = evaluate_params(name, seconds=20.0, phases=(0.4,), reset_noise=0.01, reset_seeds=(4,))["episodes"][0]
+    p = ReflexParams.load(name)
+    rec = run_episode(p, p.env_id, {**p.env_kwargs, "reset_noise_scale": 0.01}, 20.0, 0.4, reset_seed=4)
+    t = np.arange(len(rec.grf_l)) * rec.dt
+    for s, grf in (("r", rec.grf_r), ("l", rec.grf_l)):
+        st = heel_strikes_from_grf(t, grf)
+        assert len(rec.foot_pitch[s]) == len(grf) and st.size == e[f"strikes_{s}"]
+        assert np.mean(np.interp(st, t, rec.foot_pitch[s]) > 0) == pytest.approx(e[f"heel_strike_first_{s}"])
+    assert e["heel_strike_first_l"] == pytest.approx(21 / 22)
+    assert 0.03 < heel_shortfall(rec, 0.1) < 0.08  # the mean pitch at strike is 2.4-3.3 deg, 0.1 rad is 5.7
