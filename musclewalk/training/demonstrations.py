@@ -185,8 +185,8 @@ def collect_reflex(params: str | os.PathLike[str], env_id: str, env_kwargs: dict
     try:
         u: Any = env.unwrapped  # the walking env behind the wrappers
         vx = u.observation_layout.index("joint_vel", "pelvis_tx")
+        fixed = kw.get("init_phase") is not None  # the env's own start phase, perturbed per seed
         for e in range(episodes):
-            fixed = kw.get("init_phase") is not None
             obs, _ = env.reset(seed=seed + e, options=None if fixed else {"phase": e / episodes})
             controller.reset(env, np.random.default_rng(seed + e))
             rewards, v = [], []
