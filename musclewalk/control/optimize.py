@@ -28,7 +28,9 @@ population, seeded by ``seed`` and the generation): a controller tuned on fixed 
 trajectories (a start 1e-16 of a cycle away can fall), one tuned on moving starts must walk from all of them.
 With ``reset_noise`` s > 0 every start is also perturbed: the env adds U(-s, s) (rad, rad/s) to each free
 rotational coordinate and its speed at the reset (``reset_noise_scale``), from a reset seed drawn anew every
-generation (:func:`generation_reset_seeds`). With either, the best so far is re-evaluated on every
+generation (:func:`generation_reset_seeds`). With ``excitation_noise`` sd > 0 every excitation of a start is
+perturbed by Gaussian noise (:func:`excitation_noise`, clipped to [0, 1]); with ``noisy_starts`` K only the last
+K starts are, so one cost charges both walking under noise and walking without it. With either jitter or reset noise, the best so far is re-evaluated on every
 generation's starts and its cost is the mean of its evaluations (a lucky draw does not keep a candidate best;
 a challenger replaces it when its one cost is lower). With ``fall_survival_only`` a fallen episode costs only
 ``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``: while nothing walks yet (3-D from a 2-D start) the
@@ -129,6 +131,9 @@ class OptimizeConfig:
     excitation_noise: float = field(default=0.0, metadata={
         "help": "robustness: Gaussian noise (sd, excitation units) added to every excitation each control step; one "
                 "draw per start, seeded by (seed, start phase), so a generation's candidates meet the same noise"})
+    noisy_starts: int | None = field(default=None, metadata={
+        "help": "with excitation_noise: only the last K of the starts meet the noise, the others run clean, so a "
+                "walker can neither fall without the noise nor rely on it (none: every start)"})
     reset_noise: float = field(default=0.0, metadata={
         "help": "robustness: perturb every start by U(-s, s) (rad, rad/s) on each free rotational coordinate and its "
                 "speed (the env's reset_noise_scale), with reset seeds drawn anew each generation (seeded by seed and "
@@ -201,6 +206,10 @@ class OptimizeConfig:
             raise ValueError(f"OptimizeConfig.phase_jitter must be in [0, 0.5] cycles, got {self.phase_jitter!r}")
         if not (isinstance(self.excitation_noise, (int, float)) and 0.0 <= self.excitation_noise <= 0.5):
             raise ValueError(f"OptimizeConfig.excitation_noise must be in [0, 0.5], got {self.excitation_noise!r}")
+        k = self.noisy_starts
+        if k is not None and (isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= len(self.phases)):
+            raise ValueError(f"OptimizeConfig.noisy_starts must be an integer in [1, {len(self.phases)}] (the number "
+                             f"of starts) or none, got {k!r}")
         if not (isinstance(self.reset_noise, (int, float)) and 0.0 <= self.reset_noise <= 0.5):
             raise ValueError(f"OptimizeConfig.reset_noise must be in [0, 0.5] (rad, rad/s), got {self.reset_noise!r}")
         if not 0.0 <= self.init_activation <= 1.0:
@@ -231,6 +240,12 @@ class OptimizeConfig:
         if self.reset_noise > 0:
             kw["reset_noise_scale"] = float(self.reset_noise)
         return kw
+
+    def start_noise(self, index: int, starts: int) -> float:
+        """The excitation noise sd of start ``index`` (0-based) of ``starts``: ``excitation_noise`` for the last
+        ``noisy_starts`` of them (all when it is none), 0 for the others."""
+        k = starts if self.noisy_starts is None else min(self.noisy_starts, starts)
+        return float(self.excitation_noise) if index >= starts - k else 0.0
 
     @property
     def robust_starts(self) -> bool:
@@ -590,9 +605,9 @@ def evaluate_candidate(x: Sequence[float], cfg: OptimizeConfig,
     if len(seeds) != len(starts):
         raise ValueError(f"{len(starts)} start phases but {len(seeds)} reset seeds")
     kw = cfg.episode_env_kwargs
-    return [episode_cost(run_episode(params, cfg.env_id, kw, cfg.episode_s, ph, cfg.excitation_noise, cfg.seed, rs),
-                         cfg, ph, ref, rs)
-            for ph, rs in zip(starts, seeds)]
+    return [episode_cost(run_episode(params, cfg.env_id, kw, cfg.episode_s, ph, cfg.start_noise(i, len(starts)),
+                                     cfg.seed, rs), cfg, ph, ref, rs)
+            for i, (ph, rs) in enumerate(zip(starts, seeds))]
 
 
 def _evaluate_job(job: tuple[list[float], dict[str, Any], list[float], list[int] | None]) -> list[EpisodeResult]:

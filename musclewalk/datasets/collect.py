@@ -73,6 +73,9 @@ class CollectConfig:
     reference: str = field(default="overground", metadata={
         "help": "the env's reference motion: 'overground', 'treadmill' or a gait14dof22musc .mot (musclewalk motion "
                 "convert) (ignored by sb3, whose run fixes it)"})
+    init_phase: float | None = field(default=None, metadata={
+        "help": "with init 'reference': every episode starts at this reference phase (cycle fraction in [0, 1), the "
+                "env's init_phase; the reset noise still varies the start); none: a random phase (ignored by sb3)"})
     reset_noise_scale: float = field(default=0.05, metadata={
         "help": "uniform reset noise on rotational coordinates and speeds, rad and rad/s (ignored by sb3)"})
     random_tau: float = field(default=0.1, metadata={"help": "random policy: low-pass time constant (s)"})
@@ -97,6 +100,9 @@ class CollectConfig:
         if not (self.policy in ("random", "reference") or self.policy.startswith(("sb3:", "reflex:"))):
             raise ValueError(f"policy must be 'random', 'reference', 'sb3:RUN_DIR' or 'reflex:PARAMS.json', "
                              f"got {self.policy!r}")
+        if self.init_phase is not None and not (isinstance(self.init_phase, (int, float))
+                                                and 0.0 <= self.init_phase < 1.0):
+            raise ValueError(f"init_phase must be a cycle fraction in [0, 1) or none, got {self.init_phase!r}")
         if not (np.isfinite(self.action_noise_max) and self.action_noise_max >= 0.0):
             raise ValueError(f"action_noise_max must be a finite number >= 0, got {self.action_noise_max!r}")
         if not 0.0 <= self.random_low <= self.random_high <= 1.0:
@@ -105,14 +111,19 @@ class CollectConfig:
 
     def data_dict(self) -> dict[str, Any]:
         """The fields that determine the data (what a resume must agree on)."""
-        return {k: v for k, v in dataclasses.asdict(self).items() if k not in _NOT_DATA}
+        d = {k: v for k, v in dataclasses.asdict(self).items() if k not in _NOT_DATA}
+        if d["init_phase"] is None:  # datasets collected before the field existed resume unchanged
+            del d["init_phase"]
+        return d
 
 
 def make_policy(cfg: CollectConfig) -> Any:
     """The behaviour policy :class:`CollectConfig` names (see :mod:`musclewalk.datasets.policies`)."""
     from musclewalk.datasets.policies import ReferencePD, SB3Policy, SmoothedRandomExcitation, reflex_policy
 
-    own = {} if cfg.reference == "overground" else {"reference": cfg.reference}  # the default stays implicit
+    own: dict[str, Any] = {} if cfg.reference == "overground" else {"reference": cfg.reference}  # default implicit
+    if cfg.init_phase is not None:
+        own["init_phase"] = float(cfg.init_phase)
     kw = {"init": cfg.init, "reset_noise_scale": cfg.reset_noise_scale, **own}
     if cfg.policy == "random":
         return SmoothedRandomExcitation(cfg.env_id, kw, cfg.random_tau, cfg.random_low, cfg.random_high)

@@ -137,6 +137,8 @@ def test_gait_terms_against_a_flat_reference():
     (dict(sigma0=0), "sigma0 must be > 0"), (dict(phases=()), "at least one starting phase"),
     (dict(env="Hopper"), "--env must be"), (dict(speed_weight=-1), "speed_weight must be finite and >= 0"),
     (dict(excitation_noise=0.6), "excitation_noise must be in"), (dict(excitation_noise=-0.01), "excitation_noise"),
+    (dict(phases=(0.1, 0.2), noisy_starts=3), r"noisy_starts must be an integer in \[1, 2\]"),
+    (dict(noisy_starts=0), "noisy_starts"),
 ])
 def test_config_errors(kw, match):
     with pytest.raises(ValueError, match=match):
@@ -297,6 +299,24 @@ def test_excitation_noise_reaches_the_muscles():
     assert not np.allclose(clean.x, noisy.x)
     np.testing.assert_array_equal(noisy.x, again.x)
     np.testing.assert_array_equal(noisy.effort, again.effort)
+
+
+def test_noisy_starts_leave_the_first_starts_clean():
+    """noisy_starts 1 of 3: the first two starts cost what they cost without noise, the last what it costs with
+    the noise of its own (seed, phase) on every start."""
+    from musclewalk.control.optimize import evaluate_candidate
+
+    x = ReflexParams.load("assets/controllers/reflex_2d_1.25_v2.json").multipliers
+    base = dict(env="Walk2D", phases=(0.1, 0.3, 0.6), episode_s=0.5, init_activation=0.05, workers=1, progress=False)
+    clean = evaluate_candidate(x, OptimizeConfig(**base))
+    every = evaluate_candidate(x, OptimizeConfig(**base, excitation_noise=0.05))
+    mixed = evaluate_candidate(x, OptimizeConfig(**base, excitation_noise=0.05, noisy_starts=1))
+    cost = [[r.cost for r in rs] for rs in (clean, every, mixed)]
+    assert cost[2] == [cost[0][0], cost[0][1], cost[1][2]]
+    assert all(a != b for a, b in zip(cost[0], cost[1]))                 # the noise changes every start
+    assert OptimizeConfig(**base, excitation_noise=0.05).start_noise(0, 3) == 0.05
+    assert [OptimizeConfig(**base, excitation_noise=0.05, noisy_starts=2).start_noise(i, 3) for i in range(3)] \
+        == [0.0, 0.05, 0.05]
 
 
 def test_jittered_run_re_evaluates_its_best(tmp_path):

@@ -174,3 +174,20 @@ def test_collect_with_action_noise_is_reproducible_and_changes_the_data(tiny_dat
         CollectConfig(action_noise_max=-0.1)
     with pytest.raises(ValueError, match="action_noise_max"):
         CollectConfig(action_noise_max=float("nan"))
+
+
+def test_init_phase_fixes_every_start(tiny_dataset, tmp_path):
+    """init_phase 0.4 without reset noise: every episode starts from the same reference state (the random-phase
+    tiny dataset does not), the env keywords say so, and a dataset collected without the field keeps its
+    config (no init_phase key: it resumes as before)."""
+    cfg = CollectConfig(**{**TINY.__dict__, "episodes": 2, "init_phase": 0.4, "reset_noise_scale": 0.0})
+    ds = load_dataset(collect(cfg, tmp_path / "a").path)
+    starts = ds.observations[ds.step == 0]
+    assert len(starts) == 2 and np.array_equal(starts[0], starts[1])
+    meta = json.loads((tmp_path / "a" / DATASET_FILE).read_text())
+    assert meta["env"]["kwargs"]["init_phase"] == 0.4 and meta["config"]["init_phase"] == 0.4
+    clean = load_dataset(tiny_dataset)
+    assert not np.array_equal(*clean.observations[clean.step == 0][:2])
+    assert "init_phase" not in json.loads((tiny_dataset / DATASET_FILE).read_text())["config"]
+    with pytest.raises(ValueError, match="init_phase must be a cycle fraction"):
+        CollectConfig(init_phase=1.0)
