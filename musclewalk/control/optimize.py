@@ -30,14 +30,15 @@ With ``reset_noise`` s > 0 every start is also perturbed: the env adds U(-s, s) 
 rotational coordinate and its speed at the reset (``reset_noise_scale``), from a reset seed drawn anew every
 generation (:func:`generation_reset_seeds`). With ``excitation_noise`` sd > 0 every excitation of a start is
 perturbed by Gaussian noise (:func:`excitation_noise`, clipped to [0, 1]); with ``noisy_starts`` K only the last
-K starts are, so one cost charges both walking under noise and walking without it. With either jitter or reset noise, the best so far is re-evaluated on every
-generation's starts and its cost is the mean of its evaluations (a lucky draw does not keep a candidate best;
-a challenger replaces it when its one cost is lower). With ``fall_survival_only`` a fallen episode costs only
-``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``: while nothing walks yet (3-D from a 2-D start) the
-gait-quality terms then cannot outweigh a longer survival, and every fall costs more than any walk whose
-quality terms stay under fall_weight / 5. CMA-ES (``cma``, bounds from the parameter table) asks a
-population, the population is evaluated in parallel (a process pool of ``workers``, or Ray with
-``ray_address``), and after every generation the run folder gets, each written atomically (temporary file,
+K starts are, so one cost charges both walking under noise and walking without it. With either jitter or reset
+noise, the best so far is re-evaluated on every generation's starts and its cost is the mean of its evaluations
+(a lucky draw does not keep a candidate best; a challenger replaces it when its one cost is lower). With
+``fall_survival_only`` a fallen episode costs only ``fall_weight (1.2 - t / T) + speed_weight |v - v_target|``:
+while nothing walks yet (3-D from a 2-D start) the gait-quality terms then cannot outweigh a longer survival,
+and every fall costs more than any walk whose quality terms stay under fall_weight / 5. CMA-ES (``cma``, bounds
+from the parameter table) asks a population, the population is evaluated in parallel (a process pool of
+``workers``, or Ray with ``ray_address``), and after every generation the run folder gets, each written
+atomically (temporary file,
 then ``os.replace``):
 
     RUN/config.json      the resolved OptimizeConfig (the run's single source of truth; a re-run must agree)
@@ -200,6 +201,10 @@ class OptimizeConfig:
             raise ValueError(f"OptimizeConfig.frontal_sigma must be > 0 or none, got {self.frontal_sigma!r}")
         if self.max_minutes is not None and not self.max_minutes > 0:
             raise ValueError(f"OptimizeConfig.max_minutes must be > 0 or none, got {self.max_minutes!r}")
+        self._check_starts()
+
+    def _check_starts(self) -> None:
+        """The fields that set the episodes' starts and their perturbations."""
         if not self.phases:
             raise ValueError("OptimizeConfig.phases needs at least one starting phase")
         if not (isinstance(self.phase_jitter, (int, float)) and 0.0 <= self.phase_jitter <= 0.5):
