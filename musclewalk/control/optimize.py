@@ -38,8 +38,7 @@ while nothing walks yet (3-D from a 2-D start) the gait-quality terms then canno
 and every fall costs more than any walk whose quality terms stay under fall_weight / 5. CMA-ES (``cma``, bounds
 from the parameter table) asks a population, the population is evaluated in parallel (a process pool of
 ``workers``, or Ray with ``ray_address``), and after every generation the run folder gets, each written
-atomically (temporary file,
-then ``os.replace``):
+atomically (temporary file, then ``os.replace``):
 
     RUN/config.json      the resolved OptimizeConfig (the run's single source of truth; a re-run must agree)
     RUN/state.pkl        CMA-ES object, numpy's global RNG state (CMA-ES samples from it), best so far, log
