@@ -8,11 +8,16 @@ against the reference on the env's clock), speed, stance fraction and step symme
 per episode and the means.
 
     python benchmarks/reflex_on_ppo_protocol.py assets/controllers/reflex_2d_1.25_v2_clock.json [--episodes 10]
+    python benchmarks/reflex_on_ppo_protocol.py assets/controllers/reflex_3d_1.25_v3_draft3.json --episodes 5 \
+        --env-kwargs '{"init_phase": 0.4, "reset_noise_scale": 0.01}'   # the 3-D runs' perturbed protocol
+
+``--env-kwargs`` (JSON) are added to the file's env keywords, as ``act train --env-kwargs`` adds them to a run's.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 from typing import Any
 
 import numpy as np
@@ -23,10 +28,11 @@ from musclewalk.envs.rollout import record_episode
 from musclewalk.evaluation.evaluate import episode_metrics
 
 
-def evaluate(path: str, episodes: int) -> list[dict[str, Any]]:
-    """Per-episode metrics of the reflex walker ``path`` on seeds 0..episodes-1."""
+def evaluate(path: str, episodes: int, env_kwargs: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """Per-episode metrics of the reflex walker ``path`` on seeds 0..episodes-1, in its env with ``env_kwargs``
+    over the file's own."""
     params = ReflexParams.load(controller_file(path))
-    ctrl = ReflexController(params, env_kwargs={**params.env_kwargs, "init": "reference"})
+    ctrl = ReflexController(params, env_kwargs={**params.env_kwargs, "init": "reference", **(env_kwargs or {})})
     env = ctrl.make_env(1000)
     rows = []
     for seed in range(episodes):
@@ -40,9 +46,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("params")
     ap.add_argument("--episodes", type=int, default=10)
+    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON env keywords over the file's")
     a = ap.parse_args()
-    rows = evaluate(a.params, a.episodes)
-    print(f"{a.params}: act evaluate's protocol, seeds 0-{a.episodes - 1}")
+    rows = evaluate(a.params, a.episodes, a.env_kwargs)
+    extra = f", env kwargs {json.dumps(a.env_kwargs)}" if a.env_kwargs else ""
+    print(f"{a.params}: act evaluate's protocol, seeds 0-{a.episodes - 1}{extra}")
     print("| seed | steps | speed (m/s) | cumulative RMSE (deg) | stance r / l | step symmetry index |")
     print("|---|---|---|---|---|---|")
     for s, m in enumerate(rows):
