@@ -28,7 +28,7 @@
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-clock GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
 #       cost of --perturbed-heel, and the hip / knee / ankle RMSE against the reference on the episode's own clock
 #       charged 0.5 per deg (--clock-weight: cadence and phase drift; act evaluate's cumulative RMSE is on that clock)
-#       -> runs/r3d_perturbed_16_clock/best.json
+#       (8 perturbed starts) -> runs/r3d_perturbed_8_clock/best.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -80,7 +80,7 @@ if [[ "${1:-}" == "--perturbed-mixed" ]]; then
     exit 0
 fi
 if [[ "${1:-}" == "--perturbed-clock" ]]; then
-    perturbed 64 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_16_clock "$2" 16 0.02 0.04 \
+    perturbed 64 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_8_clock "$2" 8 0.02 0.04 \
         --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --clock-weight 0.5
     exit 0
 fi
