@@ -22,9 +22,6 @@
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-noise GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
 #       cost of --perturbed-heel, every excitation perturbed by Gaussian noise of sd 0.02 (--excitation-noise; draft3
 #       falls within 1.3-5 s under it) -> runs/r3d_perturbed_16_noise/best.json (measured, not shipped: README)
-#   bash assets/controllers/make_reflex_3d.sh --perturbed-mixed GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
-#       cost of --perturbed-noise, but only 8 of the 16 starts meet the noise (--noisy-starts 8), so the walker must
-#       walk with and without it -> runs/r3d_perturbed_16_mixed/best.json
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-clock GENERATIONS   # from reflex_3d_1.25_v3_draft3.json: the
 #       cost of --perturbed-heel, and the hip / knee / ankle RMSE against the reference on the episode's own clock
 #       charged 0.5 per deg (--clock-weight: cadence and phase drift; act evaluate's cumulative RMSE is on that clock)
@@ -72,11 +69,6 @@ fi
 if [[ "${1:-}" == "--perturbed-noise" ]]; then
     perturbed 62 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_16_noise "$2" 16 0.02 0.04 \
         --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --excitation-noise 0.02
-    exit 0
-fi
-if [[ "${1:-}" == "--perturbed-mixed" ]]; then
-    perturbed 63 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_16_mixed "$2" 16 0.02 0.04 \
-        --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --excitation-noise 0.02 --noisy-starts 8
     exit 0
 fi
 if [[ "${1:-}" == "--perturbed-clock" ]]; then
