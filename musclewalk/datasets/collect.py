@@ -103,6 +103,9 @@ class CollectConfig:
         if self.init_phase is not None and not (isinstance(self.init_phase, (int, float))
                                                 and 0.0 <= self.init_phase < 1.0):
             raise ValueError(f"init_phase must be a cycle fraction in [0, 1) or none, got {self.init_phase!r}")
+        if self.init_phase is not None and self.init != "reference":
+            raise ValueError(f"init_phase {self.init_phase!r} needs init 'reference' (the default pose has no phase), "
+                             f"got init {self.init!r}")
         if not (np.isfinite(self.action_noise_max) and self.action_noise_max >= 0.0):
             raise ValueError(f"action_noise_max must be a finite number >= 0, got {self.action_noise_max!r}")
         if not 0.0 <= self.random_low <= self.random_high <= 1.0:

@@ -191,3 +191,5 @@ def test_init_phase_fixes_every_start(tiny_dataset, tmp_path):
     assert "init_phase" not in json.loads((tiny_dataset / DATASET_FILE).read_text())["config"]
     with pytest.raises(ValueError, match="init_phase must be a cycle fraction"):
         CollectConfig(init_phase=1.0)
+    with pytest.raises(ValueError, match="init_phase 0.4 needs init 'reference'"):
+        CollectConfig(init_phase=0.4, init="default")
