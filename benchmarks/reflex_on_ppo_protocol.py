@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from musclewalk.configs import json_object_arg
 from musclewalk.control.params import ReflexParams, controller_file
 from musclewalk.control.reflex import ReflexController
 from musclewalk.envs.rollout import record_episode
@@ -46,7 +47,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("params")
     ap.add_argument("--episodes", type=int, default=10)
-    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON env keywords over the file's")
+    ap.add_argument("--env-kwargs", type=json_object_arg, default={}, help="JSON env keywords over the file's")
     a = ap.parse_args()
     rows = evaluate(a.params, a.episodes, a.env_kwargs)
     extra = f", env kwargs {json.dumps(a.env_kwargs)}" if a.env_kwargs else ""

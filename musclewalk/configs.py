@@ -104,6 +104,13 @@ def dataclass_from_namespace(cls: type[T], ns: argparse.Namespace, base: T | Non
     return cls(**values)
 
 
+def is_cycle_fraction(v: Any) -> bool:
+    """``v`` is a gait-cycle phase: a finite number in [0, 1) (``WalkConfig.init_phase``, ``CollectConfig``'s)."""
+    import math
+
+    return isinstance(v, (int, float)) and math.isfinite(v) and 0.0 <= v < 1.0
+
+
 def check_finite_nonnegative(obj: object, names: tuple[str, ...]) -> None:
     """Raise ``ValueError`` naming the first field of ``names`` on ``obj`` that is not a finite number >= 0
     (a config's weights and scales)."""

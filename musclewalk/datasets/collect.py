@@ -43,7 +43,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_bytes, atomic_write_json
-from musclewalk.configs import read_json_object, read_npz_arrays, require_same_settings
+from musclewalk.configs import is_cycle_fraction, read_json_object, read_npz_arrays, require_same_settings
 
 DATASET_FILE = "dataset.json"
 SHARD_DIR = "shards"
@@ -100,8 +100,7 @@ class CollectConfig:
         if not (self.policy in ("random", "reference") or self.policy.startswith(("sb3:", "reflex:"))):
             raise ValueError(f"policy must be 'random', 'reference', 'sb3:RUN_DIR' or 'reflex:PARAMS.json', "
                              f"got {self.policy!r}")
-        if self.init_phase is not None and not (isinstance(self.init_phase, (int, float))
-                                                and 0.0 <= self.init_phase < 1.0):
+        if self.init_phase is not None and not is_cycle_fraction(self.init_phase):
             raise ValueError(f"init_phase must be a cycle fraction in [0, 1) or none, got {self.init_phase!r}")
         if self.init_phase is not None and self.init != "reference":
             raise ValueError(f"init_phase {self.init_phase!r} needs init 'reference' (the default pose has no phase), "
@@ -115,7 +114,7 @@ class CollectConfig:
     def data_dict(self) -> dict[str, Any]:
         """The fields that determine the data (what a resume must agree on)."""
         d = {k: v for k, v in dataclasses.asdict(self).items() if k not in _NOT_DATA}
-        if d["init_phase"] is None:  # datasets collected before the field existed resume unchanged
+        if d["init_phase"] is None:  # a random-phase collection records the config it did before the field existed
             del d["init_phase"]
         return d
 

@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from musclewalk.configs import check_finite_nonnegative, dataclass_from_dict
+from musclewalk.configs import check_finite_nonnegative, dataclass_from_dict, is_cycle_fraction
 from musclewalk.model.stepping import PHYSICS
 
 #: Coordinates the imitation reward tracks (the study's): knees, hip flexion and adduction, ankles, pelvis
@@ -91,8 +91,7 @@ class WalkConfig:
             raise ValueError(f"init must be 'default' or 'reference', got {self.init!r}")
         if self.physics not in PHYSICS:
             raise ValueError(f"physics must be {' or '.join(map(repr, PHYSICS))}, got {self.physics!r}")
-        if self.init_phase is not None and not (isinstance(self.init_phase, (int, float))
-                                                and math.isfinite(self.init_phase) and 0.0 <= self.init_phase < 1.0):
+        if self.init_phase is not None and not is_cycle_fraction(self.init_phase):
             raise ValueError(f"init_phase must be in [0, 1) cycles or None, got {self.init_phase!r}")
         if not (math.isfinite(self.init_activation) and 0.0 <= self.init_activation <= 1.0):
             raise ValueError(f"init_activation must be in [0, 1], got {self.init_activation!r}")
