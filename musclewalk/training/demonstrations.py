@@ -14,14 +14,19 @@ Then ``dagger_rounds`` rounds of DAgger (Ross et al. 2011): the cloned policy wa
 states it visits, and the policy is fitted again on all the labels so far, which removes most of plain cloning's
 compounding error. The learner acts with its exploration noise (the policy's initial std) during these rounds,
 so the labels also cover the perturbed states PPO's sampling will visit (as DART, Laskey et al. 2017). The
-aggregate is saved to ``RUN/demonstrations.npz`` after every round (a restarted run fits on it and collects only
-the rounds still missing) and the cloning's figures are written to ``RUN/bc.json``.
+aggregate is saved to ``RUN/demonstrations.npz`` after every round, and the fitted learner with it to
+``RUN/dagger_policy.pt`` (:func:`save_learner`: its weights, the torch random state its exploration noise draws
+from, the rounds' figures). A run killed during DAgger restarts from the last round whose fit was saved, with those
+weights, and goes on exactly as it would have (:func:`restore_learner`); an aggregate without a saved learner (a run
+of an older version, or an aggregate copied into a new run) is fitted afresh. The cloning's figures are written to
+``RUN/bc.json``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import pickle
 import time
 import zipfile
 from collections.abc import Callable, Sequence
@@ -38,6 +43,7 @@ if TYPE_CHECKING:
     from stable_baselines3.common.running_mean_std import RunningMeanStd
 
 DEMO_FILE = "demonstrations.npz"
+LEARNER_FILE = "dagger_policy.pt"
 BC_FILE = "bc.json"
 #: The demonstrators ``TrainConfig.demonstrations`` may name, as ``KIND:PATH``.
 DEMONSTRATORS = ("reflex",)
@@ -83,6 +89,15 @@ class Demonstrations:
     @property
     def n_steps(self) -> int:
         return int(self.observations.shape[0])
+
+    def up_to_round(self, last: int) -> Demonstrations:
+        """The episodes of rounds ``0..last`` (they come first: rounds are appended in order)."""
+        keep = self.rounds <= last
+        if not np.all(keep[:int(keep.sum())]):
+            raise ValueError(f"demonstrations: rounds are not in order ({self.rounds.tolist()})")
+        n = int(self.episode_lengths[keep].sum())
+        return Demonstrations(self.observations[:n], self.actions[:n], self.returns[:n],
+                              self.episode_lengths[keep], self.speeds[keep], self.rounds[keep])
 
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write an ``.npz`` atomically (temp file, then rename)."""
@@ -230,15 +245,12 @@ def policy_actor(model: Any, deterministic: bool = True) -> Callable[[NDArray[np
     return act
 
 
-def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_rate: float, batch_size: int,
-                    seed: int = 0) -> dict[str, Any]:
-    """Fit ``model``'s (an SB3 PPO) actor mean to ``demos.actions`` and its critic to ``demos.returns`` by
-    minibatch Adam over ``epochs`` passes; with a VecNormalize env its observation statistics are set from the
-    demonstrations first. The policy's log std is not trained. Returns the figures written to ``bc.json``."""
-    import torch
+def normalise_to(model: Any, demos: Demonstrations) -> NDArray[np.float64]:
+    """Set ``model``'s VecNormalize observation statistics (if its env has them) from ``demos`` and return the
+    demonstrations' observations ``(N, obs_dim)`` as the policy sees them (normalised, or raw without
+    VecNormalize)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    t0 = time.perf_counter()
     venv = model.get_env()
     obs = demos.observations.astype(np.float64)
     if isinstance(venv, VecNormalize):
@@ -247,6 +259,18 @@ def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_
         rms.var = obs.var(axis=0)
         rms.count = float(len(obs))
         obs = cast("NDArray[np.float64]", venv.normalize_obs(obs))
+    return obs
+
+
+def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_rate: float, batch_size: int,
+                    seed: int = 0) -> dict[str, Any]:
+    """Fit ``model``'s (an SB3 PPO) actor mean to ``demos.actions`` and its critic to ``demos.returns`` by
+    minibatch Adam over ``epochs`` passes; with a VecNormalize env its observation statistics are set from the
+    demonstrations first. The policy's log std is not trained. Returns the figures written to ``bc.json``."""
+    import torch
+
+    t0 = time.perf_counter()
+    obs = normalise_to(model, demos)
     policy = model.policy
     device = policy.device
     x = torch.as_tensor(obs, dtype=torch.float32, device=device)
@@ -281,3 +305,49 @@ def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_
             "action_mse_first": history[0][0], "action_mse_last": history[-1][0],
             "value_mse_first": history[0][1], "value_mse_last": history[-1][1],
             "return_var": float(g.var()), "wall_s": round(time.perf_counter() - t0, 2)}
+
+
+def save_learner(model: Any, path: str | os.PathLike[str], demos: Demonstrations,
+                 rounds: list[dict[str, Any]]) -> Path:
+    """Write the DAgger learner fitted on ``demos`` (atomically): ``model``'s policy weights, the torch random
+    state (the learner's exploration noise of the next round draws from it), the aggregate's last round and size
+    it was fitted on, and the figures of the ``rounds`` so far."""
+    import torch
+
+    out = Path(path)
+    state = {"round": demos.last_round, "samples": demos.n_steps, "policy": model.policy.state_dict(),
+             "torch_rng": torch.get_rng_state(), "rounds": rounds}
+    with atomic_path(out, ".pt") as tmp:
+        torch.save(state, tmp)
+    return out
+
+
+def restore_learner(model: Any, path: str | os.PathLike[str], demos: Demonstrations
+                    ) -> tuple[Demonstrations, list[dict[str, Any]]] | None:
+    """Put the learner of a :func:`save_learner` file back into ``model`` (weights, torch random state and the
+    VecNormalize statistics of its aggregate) for a restart during DAgger.
+
+    ``demos`` is the run's saved aggregate. If the run was killed after a round's collection was saved but before
+    its fit was, that round is dropped (it is collected again, from the same random state, so the restart
+    repeats it exactly). Returns the aggregate the learner was fitted on and the rounds' figures, or None if there
+    is no file or it does not belong to ``demos`` (other rounds or sizes: the aggregate is then fitted afresh).
+    A file that cannot be read is a ``ValueError`` naming it."""
+    import torch
+
+    p = Path(path)
+    if not p.is_file():
+        return None
+    try:
+        state = torch.load(p, map_location=model.policy.device, weights_only=True)
+        fitted_round, samples = int(state["round"]), int(state["samples"])
+    except (OSError, RuntimeError, KeyError, EOFError, ValueError, pickle.UnpicklingError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"{p}: not a DAgger learner file ({exc}); delete it to fit the aggregate afresh") from exc
+    if not 0 <= fitted_round <= demos.last_round:
+        return None
+    fitted = demos.up_to_round(fitted_round)
+    if fitted.n_steps != samples:
+        return None
+    model.policy.load_state_dict(state["policy"])
+    torch.set_rng_state(state["torch_rng"])
+    normalise_to(model, fitted)
+    return fitted, list(state["rounds"])

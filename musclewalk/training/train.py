@@ -261,15 +261,16 @@ def _discard_start(run: Path, created: bool) -> None:
 
 
 def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
-    """Behaviour cloning and DAgger of the fresh ``model`` on the run's demonstrator; the aggregate of the
-    labels is kept in ``RUN/demonstrations.npz`` after every round (a restart fits on it and collects only the
-    rounds still missing), the figures and wall times in ``RUN/bc.json``."""
+    """Behaviour cloning and DAgger of the fresh ``model`` on the run's demonstrator. The aggregate of the labels
+    is kept in ``RUN/demonstrations.npz`` and the learner fitted on it in ``RUN/dagger_policy.pt`` after every
+    round: a restart goes on from the last fitted round as if it had not stopped (an aggregate without its learner
+    is fitted afresh). The figures and wall times go to ``RUN/bc.json``."""
     from musclewalk.training import demonstrations as demo
 
     assert cfg.demonstrations is not None
     _, params = demo.parse_demonstrator(cfg.demonstrations)
     obs_dim, nu = int(venv.observation_space.shape[0]), int(venv.action_space.shape[0])
-    path = run / demo.DEMO_FILE
+    path, learner_path = run / demo.DEMO_FILE, run / demo.LEARNER_FILE
 
     def collect(learner: Any = None, round_: int = 0) -> Any:
         return demo.collect_reflex(params, cfg.env_id, cfg.effective_env_kwargs(),
@@ -283,13 +284,21 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
 
     t0 = time.perf_counter()
     rounds: list[dict[str, Any]] = []
-    if path.is_file():  # a restart: fit on what was collected, then go on with the rounds still missing
+    restored = None
+    if path.is_file():  # a restart: the saved learner goes on, or (without one) a fit on what was collected
         demos = demo.Demonstrations.load(path, obs_dim, nu)
-        rounds.append({"round": f"cached 0..{demos.last_round}", **fit(demos)})
+        restored = demo.restore_learner(model, learner_path, demos)
+        if restored is None:
+            rounds.append({"round": f"cached 0..{demos.last_round}", **fit(demos)})
+        else:
+            demos, rounds = restored
+            rounds.append({"round": f"restored 0..{demos.last_round}"})
     else:
         demos = collect()
         demos.save(path)
         rounds.append({"round": 0, "collect_wall_s": round(time.perf_counter() - t0, 2), **fit(demos)})
+    if restored is None:
+        demo.save_learner(model, learner_path, demos, rounds)
     for r in range(demos.last_round + 1, cfg.dagger_rounds + 1):
         t1 = time.perf_counter()
         new = collect(demo.policy_actor(model, deterministic=False), r)
@@ -299,6 +308,7 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
         demos = demo.concatenate([demos, new])
         demos.save(path)  # each round kept: a run killed during DAgger resumes at the next round
         rounds.append({"round": r, **learner, **fit(demos, cfg.dagger_epochs)})
+        demo.save_learner(model, learner_path, demos, rounds)
     atomic_write_json(run / demo.BC_FILE, {"demonstrations": cfg.demonstrations, "samples": demos.n_steps,
                                            "wall_s": round(time.perf_counter() - t0, 2), "rounds": rounds})
 

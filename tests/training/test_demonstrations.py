@@ -115,3 +115,85 @@ def test_collect_reflex_keeps_a_fixed_start_phase():
                                  action_transform="clip", episodes=2, max_steps=3, gamma=0.99, seed=5)
     assert not np.array_equal(spread.observations[3], d.observations[3])  # phase 0.5 there
     env.close()
+
+
+class _Killed(BaseException):
+    """A kill -9 stand-in: raised inside DAgger, with the run's clean-up switched off."""
+
+
+def _dagger_config(**kw: object):
+    return tiny_config(env_id="musclewalk/Walk2D-v2", demonstrations=f"reflex:{REFLEX}", demo_episodes=2,
+                       max_episode_steps=20, bc_epochs=6, dagger_epochs=3, dagger_rounds=2, total_timesteps=64,
+                       checkpoint_freq=64, env_kwargs={"init": "reference", "phase_observation": True,
+                                                       "init_activation": 0.05}, **kw)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("killed_in", ["collect", "fit"])
+def test_a_run_killed_during_dagger_goes_on_as_if_it_had_not_stopped(tmp_path, monkeypatch, killed_in):
+    """Killed while round 2 collects (the learner of round 1 saved) or while round 2's labels are fitted (its
+    labels saved, its learner not): the resumed run restores round 1's learner, collects round 2 again from the
+    same random state and ends with the uninterrupted run's aggregate and weights, bit for bit. A fresh fit on
+    the aggregate (what a restart did before the learner was saved) would not: its figures differ."""
+    import torch
+
+    from musclewalk.training import train as train_mod
+    from musclewalk.training.run import load_run
+
+    whole = train_mod.train(_dagger_config(), tmp_path / "whole").run_dir
+
+    real_collect, real_fit = demo.collect_reflex, demo.behaviour_clone
+
+    def collect(*a, **k):
+        if killed_in == "collect" and k.get("round_index") == 2:
+            raise _Killed
+        return real_collect(*a, **k)
+
+    def fit(model, demos, **k):
+        if killed_in == "fit" and demos.last_round == 2:
+            raise _Killed
+        return real_fit(model, demos, **k)
+
+    monkeypatch.setattr(demo, "collect_reflex", collect)
+    monkeypatch.setattr(demo, "behaviour_clone", fit)
+    monkeypatch.setattr(train_mod, "_discard_start", lambda run, created: None)
+    with pytest.raises(_Killed):
+        train_mod.train(_dagger_config(), tmp_path / "killed")
+    killed = tmp_path / "killed"
+    left = demo.Demonstrations.load(killed / demo.DEMO_FILE)
+    assert left.last_round == (1 if killed_in == "collect" else 2)
+    assert torch.load(killed / demo.LEARNER_FILE, weights_only=True)["round"] == 1
+    monkeypatch.setattr(demo, "collect_reflex", real_collect)
+    monkeypatch.setattr(demo, "behaviour_clone", real_fit)
+
+    train_mod.resume(killed)
+    a, b = (demo.Demonstrations.load(r / demo.DEMO_FILE) for r in (whole, killed))
+    for name in ("observations", "actions", "returns", "episode_lengths", "rounds"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    pa, pb = (load_run(r).model.policy.state_dict() for r in (whole, killed))
+    assert all(torch.equal(pa[k], pb[k]) for k in pa)
+    bc_a, bc_b = (json.loads((r / demo.BC_FILE).read_text())["rounds"] for r in (whole, killed))
+    assert [r["round"] for r in bc_b] == [0, 1, "restored 0..1", 2]
+    assert bc_b[3]["action_mse_last"] == bc_a[2]["action_mse_last"]
+    assert bc_b[3]["learner_mean_episode_steps"] == bc_a[2]["learner_mean_episode_steps"]
+
+
+def test_learner_files_that_do_not_fit_are_refused_or_ignored(tmp_path):
+    """A corrupt learner file is an error naming it; one of other rounds than the aggregate's is not used."""
+    from types import SimpleNamespace
+
+    d = demo.Demonstrations(np.zeros((3, 2), np.float32), np.zeros((3, 1), np.float32), np.zeros(3, np.float32),
+                            np.array([2, 1]), np.zeros(2), np.array([0, 1]))
+    model = SimpleNamespace(policy=SimpleNamespace(device="cpu"))
+    assert demo.restore_learner(model, tmp_path / "none.pt", d) is None
+    bad = tmp_path / "dagger_policy.pt"
+    bad.write_bytes(b"not a torch file")
+    with pytest.raises(ValueError, match="dagger_policy.pt"):
+        demo.restore_learner(model, bad, d)
+    import torch
+
+    torch.save({"round": 1, "samples": 4, "policy": {}, "torch_rng": torch.get_rng_state(), "rounds": []}, bad)
+    assert demo.restore_learner(model, bad, d) is None  # round 1 has 3 samples here, not 4
+    torch.save({"round": 5, "samples": 3, "policy": {}, "torch_rng": torch.get_rng_state(), "rounds": []}, bad)
+    assert demo.restore_learner(model, bad, d) is None  # a later round than the aggregate's
+    assert d.up_to_round(0).n_steps == 2 and d.up_to_round(0).rounds.tolist() == [0]
