@@ -131,3 +131,74 @@ class CriticWarmupCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+class BehaviourCloningCallback(BaseCallback):
+    """Behaviour cloning on the run's DAgger aggregate interleaved with PPO (a DAPG-style regulariser, Rajeswaran
+    et al. 2018): after each PPO update past ``after_steps`` env steps (the critic's warm-up), ``steps`` Adam
+    minibatch steps (``batch_size`` labels each, drawn with ``seed``) of the actor mean's squared error to the
+    demonstrator's actions, so PPO's updates cannot carry the policy far from the walker it was cloned from.
+
+    The labels are the run's ``demonstrations.npz`` (raw observations; normalised with the run's current
+    VecNormalize statistics where it has them). Only the parameters that set the mean action move
+    (:func:`musclewalk.training.demonstrations.actor_parameters`). The Adam moments live in the process: a resumed
+    run starts them afresh. Logs ``train/bc_action_mse`` (the mean over the steps of an update)."""
+
+    def __init__(self, demonstrations: str | os.PathLike[str], steps: int, learning_rate: float, batch_size: int,
+                 after_steps: int = 0, seed: int = 0) -> None:
+        super().__init__()
+        self.path = Path(demonstrations)
+        self.steps, self.batch_size, self.after_steps = int(steps), int(batch_size), int(after_steps)
+        self.learning_rate = float(learning_rate)
+        self.seed = int(seed)
+        self.updates = 0
+        self.last_mse = math.nan
+
+    def _on_training_start(self) -> None:
+        import numpy as np
+        import torch
+
+        from musclewalk.training.demonstrations import Demonstrations, actor_parameters
+
+        model: Any = self.model  # Box observation and action spaces
+        d = Demonstrations.load(self.path, obs_dim=int(model.observation_space.shape[0]),
+                                nu=int(model.action_space.shape[0]))
+        self._obs, self._actions = d.observations, d.actions
+        self._rng = np.random.default_rng(self.seed + self.num_timesteps)  # reproducible per (re)start
+        self._opt = torch.optim.Adam(actor_parameters(self.model.policy), lr=self.learning_rate)
+
+    def _on_rollout_start(self) -> None:  # right after the previous PPO update (and before this rollout)
+        if self.num_timesteps < self.after_steps or self.num_timesteps == 0:
+            return
+        self.last_mse = self.fit()
+        self.updates += 1
+        self.logger.record("train/bc_action_mse", self.last_mse)
+
+    def fit(self) -> float:
+        """Take the ``steps`` minibatch steps; returns their mean action MSE."""
+        import numpy as np
+        import torch
+
+        from musclewalk.training.demonstrations import actor_mse
+
+        vn = self.model.get_vec_normalize_env()
+        policy = self.model.policy
+        losses = []
+        policy.set_training_mode(True)
+        for _ in range(self.steps):
+            idx = self._rng.integers(0, len(self._obs), size=min(self.batch_size, len(self._obs)))
+            obs: Any = self._obs[idx].astype(np.float64)
+            if vn is not None:
+                obs = vn.normalize_obs(obs)  # a Box space's array
+            x = torch.as_tensor(obs, dtype=torch.float32, device=policy.device)
+            a = torch.as_tensor(self._actions[idx], dtype=torch.float32, device=policy.device)
+            loss = actor_mse(policy, x, a)
+            self._opt.zero_grad()
+            loss.backward()
+            self._opt.step()
+            losses.append(loss.item())
+        policy.set_training_mode(False)
+        return float(np.mean(losses))
+
+    def _on_step(self) -> bool:
+        return True

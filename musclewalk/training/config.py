@@ -115,6 +115,10 @@ class TrainConfig:
     dagger_epochs: int = field(default=10, metadata={
         "help": "passes over all labels so far after each DAgger round (the policy goes on from its last fit)"})
     bc_learning_rate: float = field(default=1e-3, metadata={"help": "behaviour-cloning Adam learning rate"})
+    ppo_bc_steps: int = field(default=0, metadata={
+        "help": "behaviour-cloning minibatch steps on the DAgger aggregate after each PPO update past the critic's "
+                "warm-up (a DAPG-style regulariser that keeps the actor near its demonstrator; Adam at "
+                "bc_learning_rate, batch_size labels a step; needs demonstrations); 0: off"})
     critic_warmup_steps: int = field(default=0, metadata={
         "help": "env steps at the start during which only the critic learns (the actor frozen): a cloned policy "
                 "is not moved by an untrained critic's advantages"})
@@ -173,9 +177,9 @@ class TrainConfig:
                      "checkpoint_freq", "keep_checkpoints", "demo_episodes", "bc_epochs", "dagger_epochs"):
             if getattr(self, name) < 1:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
-        if self.dagger_rounds < 0 or self.critic_warmup_steps < 0:
-            raise ValueError("TrainConfig.dagger_rounds and critic_warmup_steps must be >= 0, got "
-                             f"{self.dagger_rounds}, {self.critic_warmup_steps}")
+        if self.dagger_rounds < 0 or self.critic_warmup_steps < 0 or self.ppo_bc_steps < 0:
+            raise ValueError("TrainConfig.dagger_rounds, critic_warmup_steps and ppo_bc_steps must be >= 0, got "
+                             f"{self.dagger_rounds}, {self.critic_warmup_steps}, {self.ppo_bc_steps}")
         if self.torch_threads < 0:
             raise ValueError(f"TrainConfig.torch_threads must be >= 0, got {self.torch_threads}")
         for name in ("pi_layers", "vf_layers"):
@@ -201,6 +205,9 @@ class TrainConfig:
         if self.encoder is not None and self.obs_normalization == "vecnormalize":
             raise ValueError("TrainConfig.obs_normalization 'vecnormalize' cannot be used with an encoder: the "
                              "encoder z-scores raw observations with its own statistics (use 'auto' or 'none')")
+        if self.ppo_bc_steps > 0 and self.demonstrations is None:
+            raise ValueError(f"TrainConfig.ppo_bc_steps {self.ppo_bc_steps} needs demonstrations (the DAgger "
+                             "aggregate it clones on), got demonstrations None")
 
     # -- presets -------------------------------------------------------------------------------------------------
     @classmethod

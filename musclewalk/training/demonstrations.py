@@ -262,6 +262,23 @@ def normalise_to(model: Any, demos: Demonstrations) -> NDArray[np.float64]:
     return obs
 
 
+def actor_mse(policy: Any, obs: Any, actions: Any) -> Any:
+    """Mean squared error (a scalar tensor) of an SB3 ActorCriticPolicy's mean action at ``obs`` ``(B, obs_dim)``
+    (as the policy sees them) against ``actions`` ``(B, nu)`` (the policy's action space)."""
+    import torch
+
+    return torch.mean((policy.get_distribution(obs).distribution.mean - actions) ** 2)
+
+
+def actor_parameters(policy: Any) -> list[Any]:
+    """The parameters of an SB3 ActorCriticPolicy that set its mean action: the actor's MLP branch (with the
+    features extractor where it has parameters, as behaviour cloning fits them) and its action head; not the log
+    std, not the value branch. Frozen ones (a frozen encoder's) are listed too: they get no gradient, so an
+    optimiser leaves them as they are."""
+    skip = ("log_std", "value_net.", "mlp_extractor.value_net.", "vf_features_extractor.")
+    return [p for n, p in policy.named_parameters() if not n.startswith(skip)]
+
+
 def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_rate: float, batch_size: int,
                     seed: int = 0) -> dict[str, Any]:
     """Fit ``model``'s (an SB3 PPO) actor mean to ``demos.actions`` and its critic to ``demos.returns`` by
@@ -287,9 +304,7 @@ def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_
         sums = [0.0, 0.0]
         for start in range(0, n, batch_size):
             idx = order[start:start + batch_size]
-            dist = policy.get_distribution(x[idx])
-            mean = dist.distribution.mean
-            pi_loss = torch.mean((mean - a[idx]) ** 2)
+            pi_loss = actor_mse(policy, x[idx], a[idx])
             v_loss = torch.mean((policy.predict_values(x[idx]).squeeze(-1) - g[idx]) ** 2)
             loss = pi_loss + 0.5 * v_loss / max(float(g.var()), 1e-8)  # the critic's loss on the returns' scale
             opt.zero_grad()

@@ -167,14 +167,24 @@ def check_encoder(encoder_dir: Path, config: TrainConfig) -> None:
 
 
 def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) -> list[Any]:
-    from musclewalk.training.callbacks import AtomicCheckpointCallback, CriticWarmupCallback, RewardTermsCallback
+    from musclewalk.training.callbacks import (
+        AtomicCheckpointCallback,
+        BehaviourCloningCallback,
+        CriticWarmupCallback,
+        RewardTermsCallback,
+    )
+    from musclewalk.training.demonstrations import DEMO_FILE
     from musclewalk.training.vec import logged_terms
 
     extra = None if plugin is None else plugin.save
-    own = [RewardTermsCallback(logged_terms(config.env_id)),
-           AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints, extra)]
-    if config.critic_warmup_steps > 0:
+    own: list[Any] = [RewardTermsCallback(logged_terms(config.env_id))]
+    if config.critic_warmup_steps > 0:  # before the cloning term: the actor is released first
         own.append(CriticWarmupCallback(config.critic_warmup_steps))
+    if config.ppo_bc_steps > 0:  # before the checkpoint: a checkpoint holds the weights after both updates
+        own.append(BehaviourCloningCallback(run_dir / DEMO_FILE, config.ppo_bc_steps, config.bc_learning_rate,
+                                            config.batch_size, after_steps=config.critic_warmup_steps,
+                                            seed=config.seed))
+    own.append(AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints, extra))
     return own + ([] if plugin is None else list(plugin.callbacks))
 
 

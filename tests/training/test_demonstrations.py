@@ -122,10 +122,11 @@ class _Killed(BaseException):
 
 
 def _dagger_config(**kw: object):
-    return tiny_config(env_id="musclewalk/Walk2D-v2", demonstrations=f"reflex:{REFLEX}", demo_episodes=2,
-                       max_episode_steps=20, bc_epochs=6, dagger_epochs=3, dagger_rounds=2, total_timesteps=64,
-                       checkpoint_freq=64, env_kwargs={"init": "reference", "phase_observation": True,
-                                                       "init_activation": 0.05}, **kw)
+    base = {"env_id": "musclewalk/Walk2D-v2", "demonstrations": f"reflex:{REFLEX}", "demo_episodes": 2,
+            "max_episode_steps": 20, "bc_epochs": 6, "dagger_epochs": 3, "dagger_rounds": 2, "total_timesteps": 64,
+            "checkpoint_freq": 64,
+            "env_kwargs": {"init": "reference", "phase_observation": True, "init_activation": 0.05}}
+    return tiny_config(**{**base, **kw})
 
 
 @pytest.mark.slow
@@ -197,3 +198,46 @@ def test_learner_files_that_do_not_fit_are_refused_or_ignored(tmp_path):
     torch.save({"round": 5, "samples": 3, "policy": {}, "torch_rng": torch.get_rng_state(), "rounds": []}, bad)
     assert demo.restore_learner(model, bad, d) is None  # a later round than the aggregate's
     assert d.up_to_round(0).n_steps == 2 and d.up_to_round(0).rounds.tolist() == [0]
+
+
+def test_ppo_bc_steps_needs_demonstrations():
+    with pytest.raises(ValueError, match="ppo_bc_steps 5 needs demonstrations"):
+        tiny_config(ppo_bc_steps=5)
+    with pytest.raises(ValueError, match="ppo_bc_steps must be >= 0"):
+        tiny_config(ppo_bc_steps=-1, demonstrations=f"reflex:{REFLEX}")
+
+
+def _aggregate_mse(run) -> float:
+    import torch
+
+    from musclewalk.training.run import load_run
+
+    loaded = load_run(run)
+    model, vn = loaded.model, loaded.vecnormalize
+    d = demo.Demonstrations.load(run / demo.DEMO_FILE)
+    x = torch.as_tensor(vn.normalize_obs(d.observations.astype(np.float64)), dtype=torch.float32)
+    with torch.no_grad():
+        return float(demo.actor_mse(model.policy, x, torch.as_tensor(d.actions)))
+
+
+@pytest.mark.slow
+def test_cloning_during_ppo_keeps_the_actor_near_its_demonstrator(tmp_path):
+    """The same run (cloning, then PPO at a high learning rate) with and without ppo_bc_steps: with them the
+    final actor's action error on the aggregate is lower; with them but a warm-up longer than the run (the actor
+    frozen throughout) the actor's weights are the clone's, untouched by the cloning term as well."""
+    import torch
+
+    from musclewalk.training.run import load_run
+    from musclewalk.training.train import train
+
+    kw = {"dagger_rounds": 0, "learning_rate": 3e-3, "total_timesteps": 256, "checkpoint_freq": 256}
+    plain = train(_dagger_config(**kw), tmp_path / "plain").run_dir
+    bc = train(_dagger_config(ppo_bc_steps=20, **kw), tmp_path / "bc").run_dir
+    frozen = train(_dagger_config(ppo_bc_steps=20, critic_warmup_steps=10_000, **kw), tmp_path / "frozen").run_dir
+    cloned = json.loads((plain / demo.BC_FILE).read_text())["rounds"][0]["action_mse_last"]
+    assert _aggregate_mse(bc) < 0.8 * _aggregate_mse(plain)
+    assert _aggregate_mse(plain) > 1.2 * cloned  # PPO did move the actor away from the clone
+    clone = torch.load(frozen / demo.LEARNER_FILE, weights_only=True)["policy"]  # the learner after cloning
+    pf, pp = (load_run(r).model.policy.state_dict() for r in (frozen, plain))
+    for k in ("action_net.weight", "mlp_extractor.policy_net.0.weight"):
+        assert torch.equal(pf[k], clone[k]) and not torch.equal(pp[k], clone[k])
