@@ -26,6 +26,9 @@
 #       cost of --perturbed-heel, and the hip / knee / ankle RMSE against the reference on the episode's own clock
 #       charged 0.5 per deg (--clock-weight: cadence and phase drift; act evaluate's cumulative RMSE is on that clock)
 #       (8 perturbed starts) -> runs/r3d_perturbed_8_clock/best.json
+#   bash assets/controllers/make_reflex_3d.sh --perturbed-cadence GENERATIONS   # the same from draft3, plus the
+#       mean stride time against the reference's cycle charged 50 per s (--cadence-weight: draft3 strides every
+#       0.94 s against 1.145, and the clock term is flat that far out of phase) -> runs/r3d_perturbed_8_cadence
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -74,6 +77,11 @@ fi
 if [[ "${1:-}" == "--perturbed-clock" ]]; then
     perturbed 64 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_8_clock "$2" 8 0.02 0.04 \
         --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --clock-weight 0.5
+    exit 0
+fi
+if [[ "${1:-}" == "--perturbed-cadence" ]]; then
+    perturbed 65 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_8_cadence "$2" 8 0.03 0.06 \
+        --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --clock-weight 0.5 --cadence-weight 50
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then

@@ -21,6 +21,12 @@ its cost (:func:`episode_cost`) is
     + heel_weight mean_strikes [heel_pitch - pitch]+ how far the foot lands short of toes-up by heel_pitch (rad;
                                                     pitch: the calcaneus' angle about z at each heel strike, as
                                                     ``control evaluate``'s heel-strike-first share reads it)
+    + clock_weight RMSE_clock                       hip / knee / ankle against the reference on the episode's
+                                                    own clock (deg; :func:`clock_rmse`)
+    + cadence_weight |T_stride - T_cycle|           mean stride time (heel strike to heel strike of one foot)
+                                                    against the reference's cycle duration (s; the whole T_cycle
+                                                    with fewer than 2 strikes a foot): smooth where the clock
+                                                    term is flat (out of phase, any cadence drifts alike)
 
 and the candidate's cost is the mean over its starts. With ``phase_jitter`` j > 0 the starts are drawn anew
 every generation (:func:`generation_phases`: each phase moved by U(-j, j) of a cycle, one draw for the whole
@@ -154,6 +160,9 @@ class OptimizeConfig:
     clock_weight: float = field(default=0.0, metadata={
         "help": "cost per deg of hip / knee / ankle RMSE against the reference on the episode's own clock (from its "
                 "start phase, as act evaluate's cumulative RMSE: charges cadence and phase drift; 0: off)"})
+    cadence_weight: float = field(default=0.0, metadata={
+        "help": "cost per s of |mean stride time - the reference's cycle duration| (0: off): steers the cadence "
+                "toward the reference's, which the clock term only rewards once it is nearly matched"})
     stance_weight: float = field(default=0.0, metadata={
         "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
     drift_weight: float = field(default=0.0, metadata={
@@ -192,7 +201,7 @@ class OptimizeConfig:
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
                      "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist",
-                     "clock_weight", "heel_weight", "heel_pitch"):
+                     "clock_weight", "cadence_weight", "heel_weight", "heel_pitch"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -334,6 +343,8 @@ class EpisodeResult:
     reset_seed: int = 0
     #: Mean shortfall (rad) of the foot's pitch at heel strike below ``heel_pitch``, mean over the feet.
     heel_shortfall: float = float("nan")
+    #: Mean stride time (s, :func:`stride_time`); NaN with fewer than 2 heel strikes of each foot.
+    stride_time: float = float("nan")
 
 
 #: A sphere counts as loaded above this normal force (N).
@@ -374,6 +385,15 @@ def step_symmetry(rec: EpisodeRecord) -> float:
     NaN with fewer than one step each side."""
     t = np.arange(len(rec.grf_r)) * rec.dt
     return step_symmetry_index(heel_strikes_from_grf(t, rec.grf_r), heel_strikes_from_grf(t, rec.grf_l))
+
+
+def stride_time(rec: EpisodeRecord) -> float:
+    """Mean stride time (s): the mean interval between successive heel strikes of one foot (strikes as
+    :func:`step_symmetry` finds them), mean over the feet with at least 2 strikes; NaN if neither has."""
+    t = np.arange(len(rec.grf_r)) * rec.dt
+    per_foot = [float(np.mean(np.diff(st))) for st in (heel_strikes_from_grf(t, g) for g in (rec.grf_r, rec.grf_l))
+                if st.size >= 2]
+    return float(np.mean(per_foot)) if per_foot else float("nan")
 
 
 #: Joints whose gait cycles the ``gait_weight`` term compares with the reference.
@@ -448,6 +468,10 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     if cfg.clock_weight > 0:
         c_rmse = clock_rmse(rec, phase, reference_motion(cfg.reference))
         cost += cfg.clock_weight * (NO_CYCLE_RMSE if math.isnan(c_rmse) else c_rmse)
+    stride = stride_time(rec)
+    if cfg.cadence_weight > 0:
+        cycle = reference_motion(cfg.reference).cycle_duration
+        cost += cfg.cadence_weight * (cycle if math.isnan(stride) else abs(stride - cycle))
     fell = bool(rec.fell or rec.unstable)
     if fell and cfg.fall_survival_only:
         cost = cfg.fall_weight * (1.2 - survived) + cfg.speed_weight * abs(speed - cfg.speed)
@@ -459,7 +483,7 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
     return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
-                         drift, yaw, flat, c_rmse, int(reset_seed), heel)
+                         drift, yaw, flat, c_rmse, int(reset_seed), heel, stride)
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}

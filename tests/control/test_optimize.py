@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import math
 import pickle
@@ -331,3 +332,26 @@ def test_jittered_run_re_evaluates_its_best(tmp_path):
     assert all(b == a + 1 or b == 1 for (a, _), (b, _) in zip(seen, seen[1:]))
     prov = json.loads((tmp_path / "run" / "best.json").read_text())["provenance"]
     assert prov["cost_evaluations"] == seen[-1][0] and 1 <= prov["best_generation"] <= 3
+
+
+def test_stride_time_and_cadence_term_by_hand():
+    """The test record's feet strike every `period` s: stride time 1.0 s; against the reference's 1.145-s cycle
+    the cadence term costs weight x 0.145; a record without strikes costs weight x the whole cycle."""
+    from musclewalk.control.optimize import reference_motion, stride_time
+
+    cycle = reference_motion("overground").cycle_duration
+    assert cycle == pytest.approx(1.145, abs=0.01)
+    r = record(n=600)
+    assert stride_time(r) == pytest.approx(1.0, abs=1e-9)
+    assert stride_time(record(n=600, period=1.2)) == pytest.approx(1.2, abs=1e-9)
+    on = OptimizeConfig(cadence_weight=30.0, symmetry_weight=0, effort_weight=0, speed=1.0, lean_weight=0)
+    off = OptimizeConfig(symmetry_weight=0, effort_weight=0, speed=1.0, lean_weight=0)
+    res = episode_cost(r, on)
+    assert res.stride_time == pytest.approx(1.0, abs=1e-9)
+    assert res.cost - episode_cost(r, off).cost == pytest.approx(30.0 * (cycle - 1.0), rel=1e-9)
+    still = record(n=600)
+    still = dataclasses.replace(still, grf_r=np.full(600, 600.0), grf_l=np.full(600, 600.0))  # no strike
+    assert math.isnan(stride_time(still))
+    assert episode_cost(still, on).cost - episode_cost(still, off).cost == pytest.approx(30.0 * cycle, rel=1e-9)
+    with pytest.raises(ValueError, match="cadence_weight"):
+        OptimizeConfig(cadence_weight=-1.0)
