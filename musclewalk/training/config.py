@@ -102,6 +102,10 @@ class TrainConfig:
                 "'vecnormalize' or 'none'"})
     normalize_reward: bool = field(default=False, metadata={"help": "VecNormalize also scales rewards"})
     clip_obs: float = field(default=10.0, metadata={"help": "VecNormalize clips normalised observations at +-"})
+    freeze_obs_stats: bool = field(default=False, metadata={
+        "help": "keep the VecNormalize observation statistics fixed during PPO at those the clone was fitted with "
+                "(its DAgger aggregate's): a cloned policy is sensitive to its inputs' normalisation drifting as PPO "
+                "collects; needs demonstrations and VecNormalize, not with normalize_reward"})
     # -- demonstrations (musclewalk.training.demonstrations) --------------------------------------------------
     demonstrations: str | None = field(default=None, metadata={
         "help": "behaviour cloning before PPO from a demonstrator, 'reflex:PARAMS.json' (a reflex walker of "
@@ -205,6 +209,13 @@ class TrainConfig:
         if self.encoder is not None and self.obs_normalization == "vecnormalize":
             raise ValueError("TrainConfig.obs_normalization 'vecnormalize' cannot be used with an encoder: the "
                              "encoder z-scores raw observations with its own statistics (use 'auto' or 'none')")
+        if self.freeze_obs_stats and (self.demonstrations is None or self.normalize_reward
+                                      or not self.uses_vecnormalize):
+            raise ValueError("TrainConfig.freeze_obs_stats needs demonstrations (whose statistics it keeps) and "
+                             "VecNormalize observations, without normalize_reward (SB3 freezes the return "
+                             f"statistics with them); got demonstrations {self.demonstrations!r}, normalize_reward "
+                             f"{self.normalize_reward}, obs_normalization {self.obs_normalization!r}, encoder "
+                             f"{self.encoder!r}")
         if self.ppo_bc_steps > 0 and self.demonstrations is None:
             raise ValueError(f"TrainConfig.ppo_bc_steps {self.ppo_bc_steps} needs demonstrations (the DAgger "
                              "aggregate it clones on), got demonstrations None")

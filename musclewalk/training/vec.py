@@ -169,7 +169,8 @@ def reward_plugin(config: TrainConfig, run_dir: str | os.PathLike[str], resume_f
 
 
 def wrap_normalization(venv: Any, config: TrainConfig, stats: str | os.PathLike[str] | None = None) -> Any:
-    """``VecNormalize`` when ``config`` uses it: fresh, or with the statistics saved at ``stats``."""
+    """``VecNormalize`` when ``config`` uses it: fresh, or with the statistics saved at ``stats``; its statistics
+    update as it steps unless ``config.freeze_obs_stats``."""
     if not config.uses_vecnormalize:
         return venv
     from stable_baselines3.common.vec_env import VecNormalize
@@ -178,10 +179,11 @@ def wrap_normalization(venv: Any, config: TrainConfig, stats: str | os.PathLike[
         from musclewalk.envs.run_folder import load_vecnormalize
 
         vn = load_vecnormalize(stats, venv)
-        vn.training = True
-        return vn
-    return VecNormalize(venv, norm_obs=True, norm_reward=config.normalize_reward, clip_obs=config.clip_obs,
-                        gamma=config.gamma)
+    else:
+        vn = VecNormalize(venv, norm_obs=True, norm_reward=config.normalize_reward, clip_obs=config.clip_obs,
+                          gamma=config.gamma)
+    vn.training = not config.freeze_obs_stats  # frozen: the statistics cloning sets stay as they are
+    return vn
 
 
 def build_training_env(config: TrainConfig, run_dir: str | os.PathLike[str], *, seed: int | None = None,

@@ -241,3 +241,36 @@ def test_cloning_during_ppo_keeps_the_actor_near_its_demonstrator(tmp_path):
     pf, pp = (load_run(r).model.policy.state_dict() for r in (frozen, plain))
     for k in ("action_net.weight", "mlp_extractor.policy_net.0.weight"):
         assert torch.equal(pf[k], clone[k]) and not torch.equal(pp[k], clone[k])
+
+
+def test_freeze_obs_stats_is_checked():
+    with pytest.raises(ValueError, match="freeze_obs_stats needs demonstrations"):
+        tiny_config(freeze_obs_stats=True)
+    with pytest.raises(ValueError, match="normalize_reward True"):
+        tiny_config(freeze_obs_stats=True, demonstrations=f"reflex:{REFLEX}", normalize_reward=True)
+    with pytest.raises(ValueError, match="obs_normalization 'none'"):
+        tiny_config(freeze_obs_stats=True, demonstrations=f"reflex:{REFLEX}", obs_normalization="none")
+
+
+@pytest.mark.slow
+def test_frozen_obs_stats_stay_the_aggregates(tmp_path):
+    """With freeze_obs_stats the run's VecNormalize statistics after PPO (and in its checkpoint) are the mean and
+    variance of its DAgger aggregate, computed by hand; without it PPO's rollouts have moved them; a resumed frozen
+    run keeps them frozen."""
+    from musclewalk.envs.run_folder import read_vecnormalize
+    from musclewalk.training.train import resume, train
+
+    kw = {"dagger_rounds": 1, "total_timesteps": 128, "checkpoint_freq": 64}
+    frozen = train(_dagger_config(freeze_obs_stats=True, **kw), tmp_path / "frozen").run_dir
+    moving = train(_dagger_config(**kw), tmp_path / "moving").run_dir
+    d = demo.Demonstrations.load(frozen / demo.DEMO_FILE).observations.astype(np.float64)
+    f = read_vecnormalize(frozen / "vecnormalize.pkl").obs_rms
+    np.testing.assert_allclose(f.mean, d.mean(axis=0), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f.var, d.var(axis=0), rtol=0, atol=1e-12)
+    assert f.count == len(d)
+    m = read_vecnormalize(moving / "vecnormalize.pkl").obs_rms
+    assert m.count == len(d) + 128 + 2 and not np.allclose(m.mean, d.mean(axis=0))  # + each env's first reset
+    resume(frozen, total_timesteps=192)
+    again = read_vecnormalize(frozen / "vecnormalize.pkl").obs_rms
+    np.testing.assert_array_equal(again.mean, f.mean)
+    assert again.count == len(d)
