@@ -362,7 +362,11 @@ def restore_learner(model: Any, path: str | os.PathLike[str], demos: Demonstrati
     fitted = demos.up_to_round(fitted_round)
     if fitted.n_steps != samples:
         return None
-    model.policy.load_state_dict(state["policy"])
+    try:
+        model.policy.load_state_dict(state["policy"])
+    except (RuntimeError, KeyError) as exc:
+        raise ValueError(f"{p}: the saved learner does not fit this run's policy ({exc}); delete it to fit the "
+                         "aggregate afresh") from exc
     torch.set_rng_state(state["torch_rng"])
     normalise_to(model, fitted)
     return fitted, list(state["rounds"])

@@ -301,8 +301,10 @@ def _clone(model: Any, cfg: TrainConfig, run: Path, venv: Any) -> None:
         if restored is None:
             rounds.append({"round": f"cached 0..{demos.last_round}", **fit(demos)})
         else:
-            demos, rounds = restored
+            on_disk, (demos, rounds) = demos, restored
             rounds.append({"round": f"restored 0..{demos.last_round}"})
+            if demos.n_steps != on_disk.n_steps:  # a round collected but not fitted: it is collected again
+                demos.save(path)
     else:
         demos = collect()
         demos.save(path)

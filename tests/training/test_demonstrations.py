@@ -197,6 +197,12 @@ def test_learner_files_that_do_not_fit_are_refused_or_ignored(tmp_path):
     assert demo.restore_learner(model, bad, d) is None  # round 1 has 3 samples here, not 4
     torch.save({"round": 5, "samples": 3, "policy": {}, "torch_rng": torch.get_rng_state(), "rounds": []}, bad)
     assert demo.restore_learner(model, bad, d) is None  # a later round than the aggregate's
+    torch.save({"round": 1, "samples": 3, "policy": {"w": torch.zeros(2)}, "torch_rng": torch.get_rng_state(),
+                "rounds": []}, bad)
+    policy = torch.nn.Linear(2, 1)
+    policy.device = "cpu"  # type: ignore[attr-defined]
+    with pytest.raises(ValueError, match="dagger_policy.pt: the saved learner does not fit"):
+        demo.restore_learner(SimpleNamespace(policy=policy), bad, d)
     assert d.up_to_round(0).n_steps == 2 and d.up_to_round(0).rounds.tolist() == [0]
 
 
