@@ -41,6 +41,7 @@ from musclewalk.envs.rollout import Rollout, record_episode
 from musclewalk.model.render import render_frame, write_animation
 from musclewalk.motion.gait_metrics import (
     heel_strikes_from_grf,
+    mean_stride_time,
     nanmean,
     rmse,
     segment_cycles,
@@ -139,7 +140,7 @@ def gait_metrics(r: Rollout, extra: dict[str, FloatArray], ref: dict[str, FloatA
     for s in "rl":
         st = strikes[s]
         m[f"strikes_{s}"] = int(st.size)
-        m[f"stride_time_{s}"] = float(np.mean(np.diff(st))) if st.size >= 2 else float("nan")
+        m[f"stride_time_{s}"] = mean_stride_time(st)
         xs = np.interp(st, t, x)
         m[f"stride_length_{s}"] = float(np.mean(np.diff(xs))) if st.size >= 2 else float("nan")
         m[f"stance_fraction_{s}"] = stance_fraction(t, r.vertical_grf(s), st, threshold)

@@ -86,7 +86,14 @@ from musclewalk.configs import (
 )
 from musclewalk.control import params as P
 from musclewalk.control.params import ReflexParams
-from musclewalk.motion.gait_metrics import heel_strikes_from_grf, segment_cycles, stance_fraction, step_symmetry_index
+from musclewalk.motion.gait_metrics import (
+    heel_strikes_from_grf,
+    mean_stride_time,
+    nanmean,
+    segment_cycles,
+    stance_fraction,
+    step_symmetry_index,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -391,9 +398,8 @@ def stride_time(rec: EpisodeRecord) -> float:
     """Mean stride time (s): the mean interval between successive heel strikes of one foot (strikes as
     :func:`step_symmetry` finds them), mean over the feet with at least 2 strikes; NaN if neither has."""
     t = np.arange(len(rec.grf_r)) * rec.dt
-    per_foot = [float(np.mean(np.diff(st))) for st in (heel_strikes_from_grf(t, g) for g in (rec.grf_r, rec.grf_l))
-                if st.size >= 2]
-    return float(np.mean(per_foot)) if per_foot else float("nan")
+    per_foot = [mean_stride_time(heel_strikes_from_grf(t, g)) for g in (rec.grf_r, rec.grf_l)]
+    return nanmean(per_foot)
 
 
 #: Joints whose gait cycles the ``gait_weight`` term compares with the reference.

@@ -234,6 +234,13 @@ def stance_fraction(time: ArrayLike, vertical_force: ArrayLike, strikes: ArrayLi
     return float(np.mean(f[inside] > threshold)) if inside.any() else float("nan")
 
 
+def mean_stride_time(strikes: ArrayLike) -> float:
+    """Mean stride time (s): the mean interval between successive heel strikes ``(K,)`` (s) of one foot; NaN
+    with fewer than 2 strikes."""
+    st = np.asarray(strikes, dtype=np.float64)
+    return float(np.mean(np.diff(st))) if st.size >= 2 else float("nan")
+
+
 def step_symmetry_index(strikes_r: ArrayLike, strikes_l: ArrayLike) -> float:
     """Step-time symmetry index ``2 |T_r - T_l| / (T_r + T_l)`` (0 = symmetric; Robinson et al. 1987).
 

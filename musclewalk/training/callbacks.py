@@ -109,8 +109,10 @@ class CriticWarmupCallback(BaseCallback):
         self.frozen: bool | None = None
 
     def _actor_parameters(self) -> list[Any]:
+        from musclewalk.training.demonstrations import actor_parameters
+
         pol: Any = self.model.policy  # an ActorCriticPolicy (action_net, mlp_extractor)
-        params = list(pol.action_net.parameters()) + list(pol.mlp_extractor.policy_net.parameters())
+        params = actor_parameters(pol)
         return params + [pol.log_std] if hasattr(pol, "log_std") else params
 
     def _set(self, frozen: bool) -> None:

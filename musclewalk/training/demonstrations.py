@@ -271,12 +271,9 @@ def actor_mse(policy: Any, obs: Any, actions: Any) -> Any:
 
 
 def actor_parameters(policy: Any) -> list[Any]:
-    """The parameters of an SB3 ActorCriticPolicy that set its mean action: the actor's MLP branch (with the
-    features extractor where it has parameters, as behaviour cloning fits them) and its action head; not the log
-    std, not the value branch. Frozen ones (a frozen encoder's) are listed too: they get no gradient, so an
-    optimiser leaves them as they are."""
-    skip = ("log_std", "value_net.", "mlp_extractor.value_net.", "vf_features_extractor.")
-    return [p for n, p in policy.named_parameters() if not n.startswith(skip)]
+    """The parameters of an SB3 ActorCriticPolicy's actor that set its mean action: its MLP branch and action
+    head (not the log std, the features extractor or the value branch)."""
+    return list(policy.action_net.parameters()) + list(policy.mlp_extractor.policy_net.parameters())
 
 
 def behaviour_clone(model: Any, demos: Demonstrations, *, epochs: int, learning_rate: float, batch_size: int,
