@@ -12,6 +12,7 @@ from musclewalk.motion.gait_metrics import (  # noqa: F401  (re-exported for com
     cumulative_rmse_deg,
     heel_strikes_from_grf,
     mean_bilateral,
+    mean_stride_time,
     nanmean,
     per_dof_rmse,
     rmse,
