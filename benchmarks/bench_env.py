@@ -30,7 +30,7 @@ import musclewalk.envs  # noqa: E402,F401  (registers the ids)
 from musclewalk.envs import ENV_IDS  # noqa: E402
 from musclewalk.envs.physics import instrument  # noqa: E402
 from musclewalk.model.assets import resolve_model  # noqa: E402
-from musclewalk.model.stepping import make_stepper  # noqa: E402
+from musclewalk.model.stepping import make_stepper, physics_spec  # noqa: E402
 
 
 def env_throughput(env_id: str, steps: int) -> dict[str, float]:
@@ -54,7 +54,8 @@ def env_throughput(env_id: str, steps: int) -> dict[str, float]:
             resets += 1
     sim = steps * u.dt
     # raw physics: the same model (with the env's sensors) and stepping, the same simulated time
-    m = instrument(mujoco.MjSpec.from_file(str(resolve_model(u.config.model)))).compile()
+    spec = physics_spec(u.physics.scheme, mujoco.MjSpec.from_file(str(resolve_model(u.config.model))))
+    m = instrument(spec).compile()
     d = mujoco.MjData(m)
     d.qpos[:] = u.physics.data.qpos
     stepper = make_stepper(u.physics.scheme, m, d)

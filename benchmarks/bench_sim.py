@@ -1,7 +1,8 @@
 """Raw physics throughput of the musclewalk models on one core, under random excitations.
 
 Prints MuJoCo steps/s and simulated seconds per wall-clock second for the 3-D and planar models, each stepped
-three ways: with v2's physics (``ThelenStepper``: Thelen2003 muscles with elastic tendons and exact activation on
+four ways: with v4's physics (the same on the model without path movers, ``physics_spec("thelen_v4", ...)``),
+with v2's physics (``ThelenStepper``: Thelen2003 muscles with elastic tendons and exact activation on
 musclewalk's stepping), with v1's (``HillStepper``: discrete integrator, the rigid-tendon muscles' damping on the
 joints) and as built (plain ``mj_step``: MuJoCo's muscles, implicitfast), and, when
 the reference folder ``../shared/reference/mjcf`` is present, for MyoConverter's "cvt3" 3-D conversion of the
@@ -23,7 +24,7 @@ import numpy as np
 
 from musclewalk.model.assets import model_path
 from musclewalk.model.simulate import standing_state
-from musclewalk.model.stepping import make_stepper
+from musclewalk.model.stepping import make_stepper, physics_spec
 
 REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "reference" / "mjcf"
 
@@ -61,9 +62,9 @@ def main() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     rows = []
     for name in ("gait14dof22musc", "gait14dof22musc_planar"):
-        for physics, how in (("thelen", "v2 physics, elastic tendons"), ("musclewalk", "v1 physics"),
-                             ("mujoco", "as built, mj_step")):
-            m = mujoco.MjModel.from_xml_path(str(model_path(name)))
+        for physics, how in (("thelen_v4", "v4 physics, no path movers"), ("thelen", "v2 physics, elastic tendons"),
+                             ("musclewalk", "v1 physics"), ("mujoco", "as built, mj_step")):
+            m = physics_spec(physics, mujoco.MjSpec.from_file(str(model_path(name)))).compile()
             rows.append((f"{name} ({how})", m.opt.timestep, m.nv, *throughput(m, a.seconds, True, physics)))
     cvt = REFERENCE / "gait14dof22musc_cvt3_Right_Toeless_3D.xml"
     if cvt.exists():
@@ -73,10 +74,10 @@ def main() -> None:
     for name, dt, nv, sps, rtf in rows:
         print(f"{name:50s} {dt:7.4f} {nv:4d} {sps:10.0f} {rtf:15.1f}")
     if cvt.exists():
-        print(f"ratio 3-D musclewalk / cvt3 (same run): v2 {rows[0][4] / rows[-1][4]:.1f}x, "
-              f"v1 {rows[1][4] / rows[-1][4]:.1f}x")
-    print("targets: >= 200 sim s / wall s for the 3-D model with v1's physics, >= 10x cvt3 with v2's (OpenSim 4.6: "
-          "~2.1 sim s / wall s)")
+        print(f"ratio 3-D musclewalk / cvt3 (same run): v4 {rows[0][4] / rows[-1][4]:.1f}x, "
+              f"v2 {rows[1][4] / rows[-1][4]:.1f}x, v1 {rows[2][4] / rows[-1][4]:.1f}x")
+    print("targets: >= 200 sim s / wall s for the 3-D model with v1's physics, >= 10x cvt3 with v2's and v4's "
+          "(OpenSim 4.6: ~2.1 sim s / wall s)")
 
 
 if __name__ == "__main__":

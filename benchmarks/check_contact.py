@@ -20,11 +20,11 @@ import time
 import mujoco
 import numpy as np
 
-from musclewalk.model.assets import load_model
+from musclewalk.model.assets import load_spec
 from musclewalk.model.build import integrator_enum
 from musclewalk.model.kinematics import couplings
 from musclewalk.model.simulate import constant_excitation, random_excitation, simulate, standing_state
-from musclewalk.model.stepping import PHYSICS, make_stepper
+from musclewalk.model.stepping import PHYSICS, make_stepper, physics_spec
 
 
 def coupling_drift(model: mujoco.MjModel, qpos: list[np.ndarray]) -> str:
@@ -46,7 +46,7 @@ def main() -> None:
     p.add_argument("--physics", choices=PHYSICS, default="musclewalk")
     p.add_argument("--integrator", default=None, help="with --physics mujoco: an integrator instead of the model's")
     a = p.parse_args()
-    m = load_model()
+    m = physics_spec(a.physics, load_spec()).compile()
     d = mujoco.MjData(m)
     stepper = make_stepper(a.physics, m, d)
     if a.integrator:

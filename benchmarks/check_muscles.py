@@ -1,8 +1,9 @@
-"""Muscle-force fidelity of v2's physics (Thelen2003, elastic tendons, exact activation) against OpenSim 4.6.
+"""Muscle-force fidelity of the Thelen physics (Thelen2003, elastic tendons, exact activation) against OpenSim 4.6.
 
 Prints, from the OpenSim tables in ``tests/data/`` (``tests/data/make_opensim_reference.py`` computes them):
 
-- isometric joint moments of the right-leg muscles at activation 1 and at the minimum (0.01) per swept
+- isometric joint moments (as the stepper applies them: ``fidelity.applied_moment``) of the right-leg muscles at
+  activation 1 and at the minimum (0.01) per swept
   coordinate over its walking range (hip flexion -30..60, knee -90..0, ankle -30..20, hip adduction -20..15 deg):
   the worst relative error where OpenSim's |M| >= 20 N m (target <= 5 % at activation 1), the worst absolute
   error (passive target: 10 % or 3 N m), and the worst tendon-force error per muscle as a fraction of its max
@@ -14,11 +15,15 @@ Prints, from the OpenSim tables in ``tests/data/`` (``tests/data/make_opensim_re
   motion (hip flexion -30..90, knee -120..10, ankle -40..20, hip adduction -30..20 deg) and of the bi-articular
   muscles on two-coordinate grids (target <= 3 mm).
 
-    python benchmarks/check_muscles.py
+    python benchmarks/check_muscles.py [--physics thelen_v4]
+
+``--physics thelen_v4`` (default) is the v4 envs' physics; ``thelen`` is v2's and v3's, whose knee moment carries
+the path correction with the wrong sign (``musclewalk.model.paths``).
 """
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -26,15 +31,17 @@ import numpy as np
 from musclewalk.model import thelen as T
 from musclewalk.model.assets import load_model
 from musclewalk.model.fidelity import (
+    THELEN_PHYSICS,
     WALKING_RANGE_DEG,
     isometric_points,
     moment_arms_1d,
     moment_arms_2d,
+    physics_model,
     read_isometric,
     step_response,
     summarise,
 )
-from musclewalk.model.paths import KneePaths
+from musclewalk.model.paths import KNEE_PATHS_CSV, V4_PATH_TABLES, KneePaths
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 
@@ -54,8 +61,11 @@ def muscle_model_alone() -> float:
 
 
 def main() -> None:
-    points = isometric_points(load_model(), DATA / "gait14dof22musc_isometric.csv")
-    print("Isometric joint moments, walking range (Walk3D-v2's physics vs OpenSim 4.6)\n")
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--physics", choices=THELEN_PHYSICS, default="thelen_v4")
+    physics = ap.parse_args().physics
+    points = isometric_points(physics_model(physics), DATA / "gait14dof22musc_isometric.csv", physics)
+    print(f"Isometric joint moments as applied, walking range (physics {physics!r} vs OpenSim 4.6)\n")
     print("| coordinate | range (deg) | activation | poses | peak OpenSim |M| (N m) | worst rel. error (|M| >= 20) "
           "| worst abs. error (N m) | worst tendon force error (% F0) |")
     print("|---|---|---|---|---|---|---|---|")
@@ -70,23 +80,25 @@ def main() -> None:
     print("| muscle | activation RMSE | t50 on (ms) ours / OpenSim | t50 off (ms) ours / OpenSim | tendon force RMSE "
           "(% F0) |")
     print("|---|---|---|---|---|")
-    for r in step_response(load_model(), DATA / "gait14dof22musc_activation_step.csv"):
+    for r in step_response(physics_model(physics), DATA / "gait14dof22musc_activation_step.csv", physics=physics):
         force = 100 * r.force_rmse / r.max_isometric_force
         print(f"| {r.muscle} | {r.activation_rmse:.5f} | {1e3 * r.t50_on:.2f} / {1e3 * r.t50_on_opensim:.2f} | "
               f"{1e3 * r.t50_off:.2f} / {1e3 * r.t50_off_opensim:.2f} | {force:.2f} |")
-    geometry(True)
-    geometry(False)
+    geometry(physics)
+    geometry(None)
 
 
 FULL_RANGE_DEG = {"hip_flexion": (-30.0, 90.0), "knee_angle": (-120.0, 10.0), "ankle_angle": (-40.0, 20.0),
                   "hip_adduction": (-30.0, 20.0)}
 
 
-def geometry(corrected: bool) -> None:
-    m = load_model()
-    paths = KneePaths(m) if corrected else None
+def geometry(physics: str | None) -> None:
+    """Lengths and moment arms of ``physics``' model and path tables (None: the committed model's tendons alone)."""
+    m = physics_model(physics) if physics else load_model()
+    paths = None if physics is None else KneePaths(m, V4_PATH_TABLES if physics == "thelen_v4" else KNEE_PATHS_CSV)
+    which = {None: "v0/v1 (MuJoCo's tendons alone)", "thelen": "v2 (MuJoCo's tendons + OpenSim's knee paths)",
+             "thelen_v4": "v4 (no path movers; MuJoCo's tendons + OpenSim's knee and iliopsoas paths)"}[physics]
     one = moment_arms_1d(m, DATA / "gait14dof22musc_mtu_curves.csv", FULL_RANGE_DEG, paths)
-    which = "v2 (MuJoCo's tendons + OpenSim's knee paths)" if corrected else "v0/v1 (MuJoCo's tendons alone)"
     print(f"\nGeometry of {which}, full range of motion: {len(one)} muscle-coordinate pairs; worst length RMSE "
           f"{1e3 * max(g.length_rmse for g in one):.2f} mm, worst moment-arm RMSE "
           f"{1e3 * max(g.moment_arm_rmse[0] for g in one):.2f} mm; over 3 mm:")

@@ -29,6 +29,9 @@
 #   bash assets/controllers/make_reflex_3d.sh --perturbed-cadence GENERATIONS   # the same from draft3, plus the
 #       mean stride time against the reference's cycle charged 50 per s (--cadence-weight: draft3 strides every
 #       0.94 s against 1.145, and the clock term is flat that far out of phase) -> runs/r3d_perturbed_8_cadence
+#   bash assets/controllers/make_reflex_3d.sh --v4 GENERATIONS   # draft3 retuned on musclewalk/Walk3D-v4 (v4 physics:
+#       the knee muscles' moments in OpenSim's sign, no path movers; draft3 walks 20 s from 4 of its 5 perturbed
+#       starts there): the cost of --perturbed-heel on 8 perturbed starts -> runs/r3d_v4/best.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -82,6 +85,11 @@ fi
 if [[ "${1:-}" == "--perturbed-cadence" ]]; then
     perturbed 65 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_perturbed_8_cadence "$2" 8 0.03 0.06 \
         --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --clock-weight 0.5 --cadence-weight 50
+    exit 0
+fi
+if [[ "${1:-}" == "--v4" ]]; then
+    perturbed 66 assets/controllers/reflex_3d_1.25_v3_draft3.json runs/r3d_v4 "$2" 8 0.03 0.06 \
+        --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --env musclewalk/Walk3D-v4
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then

@@ -6,6 +6,11 @@
 
 Ids (all built from one :class:`~musclewalk.envs.config.WalkConfig`):
 
+- ``musclewalk/Walk3D-v4``, ``musclewalk/Walk2D-v4``: v3's physics (v2's in 2-D) with the path correction's
+  moments in OpenSim's sign and no path movers (``physics="thelen_v4"``: OpenSim's path tables for the knee muscles
+  and iliopsoas carry the moving points; nv 24 -> 14 in 3-D, 19 -> 9 in 2-D). v2 and v3 applied the knee
+  muscles' moment correction with the wrong sign (:mod:`musclewalk.model.paths`); they are kept so their runs
+  reproduce. There is no Walk2D-v3: the 2-D versions follow the physics (v4), not v3's torsional friction.
 - ``musclewalk/Walk3D-v3``: the 3-D gait14dof22musc (14 DoF, 22 muscles), musclewalk's physics with OpenSim's
   Thelen2003 muscles: elastic tendons (fibre length a state), exact activation dynamics (``physics="thelen"``),
   and torsional friction at the foot contacts (``foot_torsional_friction=0.016`` m: a heel standing alone no
@@ -36,6 +41,8 @@ from musclewalk.envs.walk import WalkEnv
 
 #: Registered ids and the WalkConfig fields each sets (the rest are the defaults).
 ENV_IDS: dict[str, dict[str, Any]] = {
+    "musclewalk/Walk3D-v4": {"model": "gait14dof22musc", "physics": "thelen_v4", "foot_torsional_friction": 0.016},
+    "musclewalk/Walk2D-v4": {"model": "gait14dof22musc_planar", "physics": "thelen_v4"},
     "musclewalk/Walk3D-v3": {"model": "gait14dof22musc", "physics": "thelen", "foot_torsional_friction": 0.016},
     "musclewalk/Walk3D-v2": {"model": "gait14dof22musc", "physics": "thelen"},
     "musclewalk/Walk2D-v2": {"model": "gait14dof22musc_planar", "physics": "thelen"},

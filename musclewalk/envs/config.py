@@ -35,10 +35,11 @@ class WalkConfig:
     reference: str = field(default="overground", metadata={
         "help": "reference motion: 'overground', 'treadmill' or a .mot path in gait14dof22musc coordinates"})
     physics: str = field(default="musclewalk", metadata={
-        "help": "'thelen' (v2): OpenSim's Thelen2003 muscles with elastic tendons and exact activation on "
-                "musclewalk's stepping; 'musclewalk' (v1): discrete integrator with the rigid-tendon muscles' "
-                "force-velocity damping on the joints; 'mujoco' (v0): the MJCF as built, MuJoCo's muscles under "
-                "implicitfast (feet sink up to 18 mm)"})
+        "help": "'thelen_v4' (v4): 'thelen' with the path correction's moments in OpenSim's sign and OpenSim's "
+                "path tables instead of the path movers; 'thelen' (v2): OpenSim's Thelen2003 muscles with elastic "
+                "tendons and exact activation on musclewalk's stepping; 'musclewalk' (v1): discrete integrator with "
+                "the rigid-tendon muscles' force-velocity damping on the joints; 'mujoco' (v0): the MJCF as built, "
+                "MuJoCo's muscles under implicitfast (feet sink up to 18 mm)"})
     control_dt: float = field(default=0.01, metadata={"help": "s an action is held (a multiple of the timestep)"})
     min_pelvis_height: float = field(default=0.6, metadata={"help": "terminate when the pelvis origin is lower (m)"})
     init: str = field(default="default", metadata={

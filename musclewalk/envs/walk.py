@@ -25,6 +25,7 @@ from musclewalk.envs.layout import ObservationLayout, with_phase
 from musclewalk.envs.physics import WalkPhysics, instrument
 from musclewalk.envs.rewards import goal_reward, imitation_reward, tracking_errors
 from musclewalk.model.assets import MODELS, load_spec, resolve_model
+from musclewalk.model.stepping import physics_spec
 from musclewalk.motion.reference import ReferenceMotion, load_default, load_treadmill
 
 if TYPE_CHECKING:
@@ -100,8 +101,9 @@ def opensim_ranges(model: str) -> Mapping[str, tuple[float, float]]:
 
 
 def wearer_spec(cfg: WalkConfig) -> mujoco.MjSpec:
-    """The model of ``cfg`` as an editable spec, with its impairment and its device's cuffs applied."""
-    spec = load_spec(cfg.model)
+    """The model of ``cfg`` as an editable spec, with its physics' edits (:func:`~musclewalk.model.stepping.
+    physics_spec`), its impairment and its device's cuffs applied."""
+    spec = physics_spec(cfg.physics, load_spec(cfg.model))
     if cfg.impairment is not None:
         from musclewalk.model.impairments import apply_impairment, load_impairment
 
@@ -223,6 +225,14 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     if the physics blows up (MuJoCo's bad qpos / qvel / qacc warnings), so a training run does not crash.
 
     ## Version history
+    - v4 (``Walk3D-v4``, ``Walk2D-v4``; ``physics='thelen_v4'``): v3's physics (v2's in 2-D) with two changes.
+      The path correction's moment has OpenSim's sign: v2's stepper applied ``F_T (r - dr)`` where OpenSim's
+      moment arm is ``r + dr``, so the knee muscles' knee moment was off by ``2 F_T dr`` (at activation 0.5:
+      -5 % at 11 deg of flexion, +17 % at 46 deg, -42 % at 86 deg; ``tests/model/test_paths.py``). And the 10
+      path movers (coupled joints carrying moving and conditional path points) are gone: each point is fixed
+      where its coordinate is 0 and OpenSim's path tables for the knee muscles and iliopsoas carry the difference
+      (nv 24 -> 14 in 3-D), which makes ``env.step`` faster (``benchmarks/bench_env.py``). Same observation
+      layout, action, reward and episodes as v3 (v2 in 2-D); the reflex walkers of v3 / v2 do not carry over.
     - v3 (3-D only): v2 with torsional friction at the foot spheres (``foot_torsional_friction=0.016`` m,
       ``condim`` 4: (2/3) mu a for a 3 cm contact patch at mu = 0.8), so a foot on one sphere resists turning
       about the vertical. Same observation layout, action, reward and episodes as v2.

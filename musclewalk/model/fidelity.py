@@ -4,6 +4,11 @@ The reference tables are computed by OpenSim itself (``tests/data/make_opensim_r
 ``gait14dof22musc_isometric.csv`` and ``gait14dof22musc_activation_step.csv`` next to it). This module compares
 a built model stepped by :class:`~musclewalk.model.stepping.ThelenStepper` with them; ``tests/model`` asserts the
 figures and ``benchmarks/check_muscles.py`` prints them. Units: N, N m, m, rad, s.
+
+The joint moments are the ones the stepper applies (:func:`applied_moment`: the muscles' generalised force on the
+coordinate, through the couplings), not tendon force times a moment arm computed on the side: the two agree
+only where the stepper applies the path correction as the path predicts (v4; v2's knee differs, see
+:mod:`musclewalk.model.paths`).
 """
 
 from __future__ import annotations
@@ -18,15 +23,58 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.model import thelen as T
-from musclewalk.model.kinematics import mtu_length_and_moment_arm, set_coordinates
+from musclewalk.model.assets import load_spec
+from musclewalk.model.kinematics import apply_couplings, mtu_length_and_moment_arm, set_coordinates
 from musclewalk.model.paths import KneePaths
-from musclewalk.model.stepping import ThelenStepper
+from musclewalk.model.stepping import ThelenStepper, make_stepper, physics_spec
 
 FloatArray = NDArray[np.float64]
 
 #: The walking range (deg) of each swept coordinate, where the moment targets apply.
 WALKING_RANGE_DEG = {"hip_flexion_r": (-30.0, 60.0), "knee_angle_r": (-90.0, 0.0), "ankle_angle_r": (-30.0, 20.0),
                      "hip_adduction_r": (-20.0, 15.0)}
+
+
+#: The physics versions with Thelen muscles these checks run on.
+THELEN_PHYSICS = ("thelen", "thelen_v4")
+
+
+def physics_model(physics: str = "thelen", name: str = "gait14dof22musc") -> mujoco.MjModel:
+    """A fresh model for the checks of ``physics`` (:data:`THELEN_PHYSICS`): the committed one with the
+    physics' edits (:func:`~musclewalk.model.stepping.physics_spec`).
+
+    Raises:
+        ValueError: a physics without Thelen muscles.
+    """
+    if physics not in THELEN_PHYSICS:
+        raise ValueError(f"the fidelity checks need a Thelen physics {THELEN_PHYSICS}, got {physics!r}")
+    return physics_spec(physics, load_spec(name)).compile()
+
+
+def _thelen_stepper(model: mujoco.MjModel, data: mujoco.MjData, physics: str) -> ThelenStepper:
+    if physics not in THELEN_PHYSICS:
+        raise ValueError(f"the fidelity checks need a Thelen physics {THELEN_PHYSICS}, got {physics!r}")
+    stepper = make_stepper(physics, model, data)
+    assert isinstance(stepper, ThelenStepper)
+    return stepper
+
+
+def applied_moment(model: mujoco.MjModel, data: mujoco.MjData, coordinate: str, step: float = 1e-6) -> float:
+    """The muscles' generalised force on ``coordinate`` (N m) as the stepper applies it, at rest after
+    :meth:`~musclewalk.model.stepping.HillStepper.forward`: ``(M^T f + qfrc_applied) . dq``, with ``M`` MuJoCo's
+    actuator moments, ``f`` the actuator forces, ``qfrc_applied`` the stepper's path correction (its damping
+    compensation is 0 at rest) and ``dq`` the motion of every dof per unit of the coordinate through the
+    couplings (the path movers follow it). ``data`` is not changed."""
+    j = int(model.joint(coordinate).id)
+    d2 = mujoco.MjData(model)
+    d2.qpos[:] = data.qpos
+    d2.qpos[model.jnt_qposadr[j]] += step
+    apply_couplings(model, d2)
+    dq = np.zeros(model.nv)
+    mujoco.mj_differentiatePos(model, dq, step, data.qpos, d2.qpos)
+    M = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(M, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind)
+    return float((M.T @ data.actuator_force + data.qfrc_applied) @ dq)
 
 
 def path_length_and_moment_arm(model: mujoco.MjModel, data: mujoco.MjData, muscle: str, coordinate: str,
@@ -51,7 +99,8 @@ def path_length_and_moment_arm(model: mujoco.MjModel, data: mujoco.MjData, muscl
 class IsometricPoint:
     """One pose of the isometric grid: the swept coordinate's value (rad), the activation of every muscle, and
     per right-leg muscle (same order in each array, ``muscles``) OpenSim's and our tendon force (N), moment arm
-    (m) and musculotendon length (m); ``moment_*`` sum force x moment arm over them (N m)."""
+    (m) and musculotendon length (m); ``opensim_moment`` and ``path_moment`` sum force x moment arm over them (N m),
+    ``moment`` is the moment the stepper applies (:func:`applied_moment`, N m)."""
 
     coordinate: str
     value: float
@@ -64,13 +113,15 @@ class IsometricPoint:
     arm: FloatArray
     opensim_length: FloatArray
     length: FloatArray
+    moment: float
 
     @property
     def opensim_moment(self) -> float:
         return float(np.dot(self.opensim_force, self.opensim_arm))
 
     @property
-    def moment(self) -> float:
+    def path_moment(self) -> float:
+        """Our tendon forces times our corrected moment arms: the moment the paths predict."""
         return float(np.dot(self.force, self.arm))
 
 
@@ -86,11 +137,12 @@ def read_isometric(path: str | Path) -> dict[tuple[str, float, float], list[dict
     return groups
 
 
-def isometric_points(model: mujoco.MjModel, path: str | Path) -> list[IsometricPoint]:
+def isometric_points(model: mujoco.MjModel, path: str | Path, physics: str = "thelen") -> list[IsometricPoint]:
     """Our static equilibrium (:meth:`ThelenStepper.forward`) at every pose and activation of OpenSim's
-    isometric table ``path``. ``model`` is converted in place (a fresh one: ``load_model``)."""
+    isometric table ``path``, under ``physics`` (:data:`THELEN_PHYSICS`). ``model`` is converted in place (a
+    fresh one: :func:`physics_model`)."""
     data = mujoco.MjData(model)
-    stepper = ThelenStepper(model, data)
+    stepper = _thelen_stepper(model, data, physics)
     names = [model.actuator(i).name for i in range(model.nu)]
     out = []
     for (coord, value, act), rows in read_isometric(path).items():
@@ -108,7 +160,8 @@ def isometric_points(model: mujoco.MjModel, path: str | Path) -> list[IsometricP
         force, arm, length = (np.array([float(r[k]) for r in rows]) for k in
                               ("tendon_force_N", "moment_arm_m", "mtu_length_m"))
         out.append(IsometricPoint(coord, value, act, mus, force, stepper.fiber[T.FB_TENDON, idx].copy(),
-                                  stepper.thelen[idx, T.TP_F0].copy(), arm, np.array(arms), length, np.array(lengths)))
+                                  stepper.thelen[idx, T.TP_F0].copy(), arm, np.array(arms), length, np.array(lengths),
+                                  applied_moment(model, data, coord)))
     return out
 
 
@@ -165,14 +218,14 @@ def _crossing(t: NDArray[np.floating], a: FloatArray, level: float, rising: bool
 
 
 def step_response(model: mujoco.MjModel, path: str | Path, h: float | None = None,
-                  off: float = 0.2) -> list[StepResponse]:
+                  off: float = 0.2, physics: str = "thelen") -> list[StepResponse]:
     """Our activation and tendon force after an excitation step with the coordinates locked at 0, against
     OpenSim's table ``path`` (``gait14dof22musc_activation_step.csv``). With the coordinates locked the
     stepper's per-muscle work is exactly :func:`~musclewalk.model.thelen.activation_step` and
     :func:`~musclewalk.model.thelen.solve_fiber` at a constant musculotendon length, which is what this runs
     (at the model's timestep unless ``h`` is given)."""
     data = mujoco.MjData(model)
-    stepper = ThelenStepper(model, data)
+    stepper = _thelen_stepper(model, data, physics)
     h = float(model.opt.timestep) if h is None else h
     mujoco.mj_resetData(model, data)
     set_coordinates(model, data, {})

@@ -1,4 +1,4 @@
-"""v2's knee path correction: OpenSim's musculotendon lengths and knee moment arms for the muscles crossing a knee.
+"""Path corrections: OpenSim's musculotendon lengths and moment arms, tabulated per muscle and coordinate.
 
 Why. MuJoCo's spatial tendons cannot follow OpenSim's knee exactly: its joint couplings are polynomials of degree
 4 at most, so the tibia turns about a fitted fixed pivot and the quadriceps' moving path points ride on fitted
@@ -16,6 +16,15 @@ ThelenStepper` adds them, interpolated linearly at the current knee angle: the f
 differences depend on the knee angle only, which holds exactly for the single-joint muscles (vasti, bifemsh) and
 to 0.2-0.5 mm for the bi-articular ones over OpenSim's hip x knee and knee x ankle grids (they were 3-4 mm).
 
+Physics versions. v2 (``"thelen"``) corrects the knee muscles of the full model, whose moving and conditional
+path points ride on coupled "mover" joints. Its stepper applied the moment correction with the wrong sign
+(``F_T (r - dr)`` instead of ``F_T (r + dr)``, see :func:`musclewalk.model.thelen.prepare`); that is kept so v2
+and v3 runs reproduce. v4 (``"thelen_v4"``) applies it with OpenSim's sign, and drops the movers altogether
+(:func:`remove_path_movers`: 10 joints and their 10 equality constraints, nv 24 -> 14 in 3-D), every moving
+point fixed where its coordinate is 0: the tables (:data:`V4_PATH_TABLES`: the knee's, and iliopsoas over hip
+flexion, ``data/gait14dof22musc_hip_paths.csv``) then carry the whole difference to OpenSim along each muscle's
+coordinate.
+
 Units: m, rad.
 """
 
@@ -23,6 +32,7 @@ from __future__ import annotations
 
 import csv
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -33,10 +43,46 @@ FloatArray = NDArray[np.float64]
 
 #: OpenSim's knee path table for gait14dof22musc (3-D and planar models share their legs).
 KNEE_PATHS_CSV = Path(__file__).resolve().parent / "data" / "gait14dof22musc_knee_paths.csv"
+#: OpenSim's hip path table: iliopsoas (the one muscle with a moving point off the knee) over hip flexion.
+HIP_PATHS_CSV = Path(__file__).resolve().parent / "data" / "gait14dof22musc_hip_paths.csv"
+#: The tables of physics v4, whose model has no path movers (:func:`remove_path_movers`).
+V4_PATH_TABLES: tuple[Path, ...] = (KNEE_PATHS_CSV, HIP_PATHS_CSV)
+#: Bodies lighter than this (kg) are the builder's massless carriers of moving path points.
+MOVER_MASS_MAX = 1e-4
+
+
+def remove_path_movers(spec: mujoco.MjSpec) -> int:
+    """Drop the path movers of a built gait14dof22musc spec, in place: every joint that is not an OpenSim
+    coordinate and sits on a massless body (the builder's carriers of moving and retracting path points), the
+    equality constraints coupling them, and the keyframes (their qpos no longer fits). Each moving site stays
+    where it is at its body's rest pose (its coordinate at 0).
+
+    Returns:
+        the number of joints removed (10 in gait14dof22musc, 3-D and planar alike).
+
+    Raises:
+        ValueError: the spec was not built by musclewalk (no OpenSim coordinate list).
+    """
+    text = next((t for t in spec.texts if t.name == "opensim_coordinates"), None)
+    if text is None:
+        raise ValueError("the spec has no 'opensim_coordinates' text: was it built by musclewalk?")
+    coordinates = set(text.data.split(","))
+    movers = {j.name for j in spec.joints
+              if j.name not in coordinates and j.type != mujoco.mjtJoint.mjJNT_FREE and j.parent.mass <= MOVER_MASS_MAX}
+    for e in list(spec.equalities):
+        if e.name1 in movers or e.name2 in movers:
+            spec.delete(e)
+    for j in list(spec.joints):
+        if j.name in movers:
+            spec.delete(j)
+    for k in list(spec.keys):
+        spec.delete(k)
+    return len(movers)
 
 
 def read_knee_paths(path: str | Path = KNEE_PATHS_CSV) -> dict[str, tuple[str, FloatArray, FloatArray, FloatArray]]:
-    """``{muscle: (coordinate, q (rad, increasing, uniform), length (m), moment arm (m))}`` from a table.
+    """``{muscle: (coordinate, q (rad, increasing, uniform), length (m), moment arm (m))}`` from a table (one
+    coordinate per muscle; the knee's and the hip's tables have the same columns).
 
     Raises:
         ValueError: the file is empty, a muscle has fewer than two points, or its grid is not uniform and
@@ -60,11 +106,14 @@ def read_knee_paths(path: str | Path = KNEE_PATHS_CSV) -> dict[str, tuple[str, F
 
 
 class KneePaths:
-    """The knee path correction of a built gait14dof22musc model (module docstring).
+    """The path correction of a built gait14dof22musc model (module docstring): the knee muscles' by default.
 
     Args:
         model: a model built by :mod:`musclewalk.model.build` (read, not changed).
-        path: OpenSim's table (default: :data:`KNEE_PATHS_CSV`).
+        path: OpenSim's table (default: :data:`KNEE_PATHS_CSV`), or several (:data:`V4_PATH_TABLES`).
+
+    Raises:
+        ValueError: a muscle is in two of the tables.
 
     Attributes:
         actuators: shape ``(k,)``, the corrected actuators' ids (those of the table's muscles in ``model``).
@@ -73,10 +122,16 @@ class KneePaths:
         dl, dr: shape ``(k, n)``: the length (m) and moment-arm (m) differences on the grid.
     """
 
-    def __init__(self, model: mujoco.MjModel, path: str | Path = KNEE_PATHS_CSV) -> None:
+    def __init__(self, model: mujoco.MjModel, path: str | Path | Sequence[str | Path] = KNEE_PATHS_CSV) -> None:
         from musclewalk.model.kinematics import mtu_length_and_moment_arm, set_coordinates
 
-        table = read_knee_paths(path)
+        table: dict[str, tuple[str, FloatArray, FloatArray, FloatArray]] = {}
+        for p in ((path,) if isinstance(path, (str, Path)) else tuple(path)):
+            part = read_knee_paths(p)
+            twice = sorted(set(part) & set(table))
+            if twice:
+                raise ValueError(f"{p}: muscles {twice} are already in another path table")
+            table.update(part)
         data = mujoco.MjData(model)
         ids, qadr, dadr, grids, dls, drs = [], [], [], [], [], []
         for mus, (coord, q, length, arm) in table.items():

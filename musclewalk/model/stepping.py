@@ -42,9 +42,27 @@ FloatArray = NDArray[np.float64]
 
 #: The physics choices of the environments: musclewalk's stepping with MuJoCo's rigid-tendon muscle curves
 #: (:class:`HillStepper`, v1), with OpenSim's Thelen2003 muscles, elastic tendons and exact activation
-#: (:class:`ThelenStepper`, v2), or the MJCF as it is (MuJoCo's muscles and the model's own integrator,
-#: ``implicitfast`` for the committed models; v0).
-PHYSICS = ("musclewalk", "mujoco", "thelen")
+#: (:class:`ThelenStepper`, v2), the same with the path correction's moments in OpenSim's sign and the path movers
+#: replaced by OpenSim's path tables (``"thelen_v4"``, v4: :func:`physics_spec`), or the MJCF as it is (MuJoCo's
+#: muscles and the model's own integrator, ``implicitfast`` for the committed models; v0).
+PHYSICS = ("musclewalk", "mujoco", "thelen", "thelen_v4")
+
+
+def physics_spec(physics: str, spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """The model edits a physics choice makes before compiling, in place (returns ``spec``): for
+    ``"thelen_v4"`` the path movers are removed (:func:`musclewalk.model.paths.remove_path_movers`); the
+    others use the model as built.
+
+    Raises:
+        ValueError: an unknown physics name.
+    """
+    if physics not in PHYSICS:
+        raise ValueError(f"physics must be one of {PHYSICS}, got {physics!r}")
+    if physics == "thelen_v4":
+        from musclewalk.model.paths import remove_path_movers
+
+        remove_path_movers(spec)
+    return spec
 
 
 class HillStepper:
@@ -181,22 +199,34 @@ class ThelenStepper(HillStepper):
     ``[minimum_activation, 1]``). After a reset (:meth:`forward`) the fibres start in static equilibrium with
     ``data.act``.
 
+    Physics v4 (``version=4``, :data:`PHYSICS` ``"thelen_v4"``) applies the path correction's moment in
+    OpenSim's sign and corrects iliopsoas over hip flexion too (:data:`musclewalk.model.paths.V4_PATH_TABLES`), for
+    a model without path movers (:func:`physics_spec`). Version 2 keeps v2's sign (``F_T (r - dr)``, off OpenSim's
+    knee moment by ``2 F_T dr``) so that v2 and v3 runs reproduce.
+
     Args:
         model: as for :class:`HillStepper`, built by musclewalk (its ``opensim_thelen_*`` numerics hold the
             Thelen parameters).
         data: the mjData to step.
+        version: 2 or 4, the physics version (above).
 
     Raises:
         KeyError: the model has no Thelen parameters (built before musclewalk stored them).
+        ValueError: another version.
     """
 
-    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData) -> None:
+    def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, version: int = 2) -> None:
         from musclewalk.model import thelen as T
-        from musclewalk.model.paths import KneePaths
+        from musclewalk.model.paths import KNEE_PATHS_CSV, V4_PATH_TABLES, KneePaths
 
+        if version not in (2, 4):
+            raise ValueError(f"ThelenStepper version must be 2 or 4, got {version!r}")
         tprm = T.thelen_parameters(model)
-        #: OpenSim's knee paths for the muscles crossing a knee (:mod:`musclewalk.model.paths`)
-        self.knee_paths = kp = KneePaths(model)
+        #: the physics version (2: v2's correction sign; 4: OpenSim's, with the hip's table)
+        self.version = version
+        #: OpenSim's paths for the corrected muscles (:mod:`musclewalk.model.paths`): those crossing a knee, and
+        #: in v4 iliopsoas over hip flexion
+        self.knee_paths = kp = KneePaths(model, V4_PATH_TABLES if version == 4 else KNEE_PATHS_CSV)
         super().__init__(model, data)
         self._thelen_module = T
         #: shape ``(nu, thelen.TP_SIZE)``: the Thelen parameters per actuator (``thelen.TP_*``)
@@ -211,7 +241,8 @@ class ThelenStepper(HillStepper):
         corr_idx[kp.actuators] = np.arange(len(kp.actuators))
         corr_adr = np.stack([kp.qpos_adr, kp.dof_adr]).astype(np.intp).reshape(2, len(kp.actuators))
         self._targs = (tprm, self.fiber, tplan, float(model.opt.timestep), corr_idx, corr_adr,
-                       np.ascontiguousarray(kp.grid), kp.dl, kp.dr, np.zeros(model.nv))
+                       np.ascontiguousarray(kp.grid), kp.dl, kp.dr, np.zeros(model.nv),
+                       1.0 if version == 4 else -1.0)
 
     def _run(self, compensate: int) -> None:
         # mypy cannot place the arguments of two *-tuples around a positional one
@@ -224,8 +255,9 @@ class ThelenStepper(HillStepper):
 
 def make_stepper(physics: str, model: mujoco.MjModel, data: mujoco.MjData) -> HillStepper | None:
     """The stepper of a physics choice (:data:`PHYSICS`): :class:`HillStepper` for ``"musclewalk"``,
-    :class:`ThelenStepper` for ``"thelen"`` (each converts ``model`` in place), None for ``"mujoco"`` (plain
-    ``mj_step`` of the model as built).
+    :class:`ThelenStepper` for ``"thelen"`` (version 2) and ``"thelen_v4"`` (version 4; ``model`` compiled from
+    :func:`physics_spec`) (each converts ``model`` in place), None for ``"mujoco"`` (plain ``mj_step`` of the
+    model as built).
 
     Raises:
         ValueError: an unknown physics name.
@@ -234,4 +266,6 @@ def make_stepper(physics: str, model: mujoco.MjModel, data: mujoco.MjData) -> Hi
         raise ValueError(f"physics must be one of {PHYSICS}, got {physics!r}")
     if physics == "mujoco":
         return None
+    if physics == "thelen_v4":
+        return ThelenStepper(model, data, version=4)
     return ThelenStepper(model, data) if physics == "thelen" else HillStepper(model, data)

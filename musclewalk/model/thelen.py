@@ -1,8 +1,9 @@
 """Thelen (2003) muscles with elastic tendons and exact activation dynamics, as OpenSim's ``Thelen2003Muscle``.
 
-The per-step kernel of :class:`~musclewalk.model.stepping.ThelenStepper` (physics ``"thelen"``, the ``-v2``
-environments). Everything here is compiled by numba, pure (outputs in the arrays passed) and in SI units
-(m, m/s, N, s, rad).
+The per-step kernel of :class:`~musclewalk.model.stepping.ThelenStepper` (physics ``"thelen"``, the ``-v2`` and
+``-v3`` environments, and ``"thelen_v4"``, the ``-v4`` ones: they differ in the path correction's sign,
+:func:`prepare`'s ``corr_sign``). Everything here is compiled by numba, pure (outputs in the arrays passed) and
+in SI units (m, m/s, N, s, rad).
 
 **Curves** (OpenSim 4.6 ``Thelen2003Muscle``; normalised fibre length ``lN = l_M / l_opt``, tendon strain
 ``e = l_T / l_TS - 1``, normalised fibre velocity ``w = v_M / ((0.25 + 0.75 a) v_max l_opt)``):
@@ -349,7 +350,7 @@ TPL_ACTRANGE, TPL_SIZE = 0, 1
 def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray, params: FloatArray,
             state: FloatArray, compensate: int, tprm: FloatArray, fib: FloatArray, tplan: IntArray, h: float,
             corr_idx: IntArray, corr_adr: IntArray, corr_grid: FloatArray, corr_dl: FloatArray, corr_dr: FloatArray,
-            extra: FloatArray) -> None:  # pragma: no cover (compiled)
+            extra: FloatArray, corr_sign: float) -> None:  # pragma: no cover (compiled)
     """One physics step's muscle work for the elastic-tendon muscles, after ``mj_step1``.
 
     As :func:`musclewalk.model.muscle_kernels.prepare` (same ``plan``, ``state`` and compensation modes), with
@@ -375,8 +376,13 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
             (:class:`~musclewalk.model.paths.KneePaths`): per actuator its row ``k`` or -1 (shape ``(nu,)``); per
             row the knee's qpos and dof address (shape ``(2, k)``), grid start, step and size (shape ``(3, k)``)
             and the length and moment-arm differences (m, shape ``(k, n)``). A corrected muscle's fibre sees
-            ``l_MT + dl``; the knee gets ``-F_T dr`` through ``qfrc_applied`` and ``(m + dr)^2`` in its bounds.
+            ``l_MT + dl``; the coordinate gets ``s F_T dr`` through ``qfrc_applied`` and ``(m - s dr)^2`` in its
+            bounds, ``m`` being MuJoCo's moment (``dl_MT/dq``, the negative of OpenSim's moment arm).
         extra: shape ``(nv,)``, work space (those generalised forces, N m).
+        corr_sign: ``s``. ``dr`` is in OpenSim's sign (``-dl/dq``), so the muscle's generalised force is
+            ``F_T (r_model + dr)`` with ``s = +1`` (physics ``"thelen_v4"``). ``s = -1`` is v2's correction as
+            shipped (``"thelen"``): it applies ``F_T (r_model - dr)``, a knee moment off OpenSim's by ``2 F_T dr``,
+            kept so that v2 and v3 runs reproduce.
     """
     stride = plan[P_PRM]
     n = plan[P_N]
@@ -438,14 +444,15 @@ def prepare(d: FloatArray, di: NDArray[np.int32], mm: FloatArray, plan: IntArray
         accumulate_bounds(d, di, plan, state, i, r * c_f * h, r * k_f)  # c_f (N/m) is the damping over h
         if kc >= 0 and dr != 0.0:
             dof = corr_adr[1, kc]
-            extra[dof] -= FT * dr
+            extra[dof] += corr_sign * FT * dr
             mk = 0.0  # MuJoCo's moment arm of this actuator about the knee dof
             a0 = plan[P_MOMENT] + di[plan[P_ROWADR] + i]
             c0 = plan[P_COLIND] + di[plan[P_ROWADR] + i]
             for q_ in range(di[plan[P_ROWNNZ] + i]):
                 if di[c0 + q_] == dof:
                     mk = d[a0 + q_]
-            w = (mk + dr) * (mk + dr) - mk * mk
+            mt = mk - corr_sign * dr  # the corrected moment (dl_MT/dq)
+            w = mt * mt - mk * mk
             state[S_DAMPING, dof] += r * c_f * h * w
             state[S_STIFFNESS, dof] += r * k_f * w
     finish_bounds(d, mm, plan, state, compensate)

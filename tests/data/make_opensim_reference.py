@@ -25,6 +25,8 @@ And, as package data (``musclewalk/model/data/``; v2's knee path correction, :mo
 - ``gait14dof22musc_knee_paths.csv``: musculotendon length and knee moment arm of every muscle crossing a knee
   (hamstrings, bifemsh, rect_fem, vasti, gastroc; both sides) on a 1 deg grid of that knee's full range of
   motion (-120..10 deg), the other coordinates at 0.
+- ``gait14dof22musc_hip_paths.csv``: the same for iliopsoas (its moving path point follows hip flexion) over hip
+  flexion's full range (-120..120 deg, 1 deg grid): v4's path correction, whose model has no path movers.
 
 Units: m, N, rad, s.
 """
@@ -182,10 +184,28 @@ def knee_paths() -> None:
            ["muscle", "coordinate", "coordinate_value_rad", "mtu_length_m", "moment_arm_m"], rows)
 
 
+def hip_paths() -> None:
+    model, state = _model()
+    cs = model.getCoordinateSet()
+    rows = []
+    for side in ("r", "l"):
+        hip = cs.get(f"hip_flexion_{side}")
+        for deg in range(-120, 121):
+            _zero_pose(model, state)
+            hip.setValue(state, math.radians(deg), False)
+            model.realizePosition(state)
+            m = model.getMuscles().get(f"iliopsoas_{side}")
+            rows.append([f"iliopsoas_{side}", f"hip_flexion_{side}", math.radians(deg), m.getLength(state),
+                         m.computeMomentArm(state, hip)])
+    _write(PACKAGE_DATA / "gait14dof22musc_hip_paths.csv",
+           ["muscle", "coordinate", "coordinate_value_rad", "mtu_length_m", "moment_arm_m"], rows)
+
+
 if __name__ == "__main__":
     osim.Logger.setLevelString("error")
     osim.Logger.removeFileSink()  # no opensim.log left behind
     isometric()
     knee_paths()
+    hip_paths()
     moment_arms_2d()
     activation_step()

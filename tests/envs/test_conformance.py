@@ -13,7 +13,7 @@ from musclewalk.envs import BLOCK_NAMES, ENV_IDS
 
 
 def test_every_version_is_registered():
-    assert set(ENV_IDS) == {f"musclewalk/Walk{d}-v{v}" for d in ("3D", "2D") for v in (0, 1, 2)} | {
+    assert set(ENV_IDS) == {f"musclewalk/Walk{d}-v{v}" for d in ("3D", "2D") for v in (0, 1, 2, 4)} | {
         "musclewalk/Walk3D-v3"}
     for i in ENV_IDS:
         assert gym.spec(i).max_episode_steps == 1000
@@ -163,7 +163,8 @@ def test_unknown_config_field_is_named():
         gym.make("musclewalk/Walk3D-v1", target_speed=1.0)
     with pytest.raises(ValueError, match="init must be"):
         gym.make("musclewalk/Walk3D-v1", init="random")
-    with pytest.raises(ValueError, match="physics must be 'musclewalk' or 'mujoco' or 'thelen', got 'semi'"):
+    with pytest.raises(ValueError,
+                       match="physics must be 'musclewalk' or 'mujoco' or 'thelen' or 'thelen_v4', got 'semi'"):
         gym.make("musclewalk/Walk3D-v1", physics="semi")
 
 

@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 from musclewalk.model import thelen as T
 from musclewalk.model.assets import load_model
-from musclewalk.model.fidelity import isometric_points, step_response, summarise
+from musclewalk.model.fidelity import isometric_points, physics_model, step_response, summarise
 from musclewalk.model.muscle import thelen_active_fl, thelen_fv, thelen_passive_fl
 from musclewalk.model.simulate import random_excitation, simulate, standing_state
 from musclewalk.model.stepping import ThelenStepper
@@ -164,6 +164,12 @@ def test_slack_path_gives_no_force(stepped):
 
 @pytest.fixture(scope="module")
 def isometric():
+    """v4's physics: the moments the stepper applies match OpenSim's (v2's knee does not: see below)."""
+    return isometric_points(physics_model("thelen_v4"), DATA / "gait14dof22musc_isometric.csv", "thelen_v4")
+
+
+@pytest.fixture(scope="module")
+def isometric_v2():
     return isometric_points(load_model(), DATA / "gait14dof22musc_isometric.csv")
 
 
@@ -196,6 +202,22 @@ def test_isometric_moments_within_5_percent(isometric, coordinate):
     assert rows[0.01].worst_absolute <= max(3.0, 0.1 * rows[0.01].peak_opensim)
 
 
+def test_v2_applies_the_knee_correction_with_the_wrong_sign(isometric_v2):
+    """v2's knee moment, as its stepper applies it, is off OpenSim's by up to half at full activation (its paths
+    predict OpenSim's: the correction's moment had the wrong sign); its other coordinates are within 1 %. Kept so
+    v2 and v3 runs reproduce; v4 is within 0.5 % everywhere."""
+    rows = {(s.coordinate, s.activation): s for s in summarise(isometric_v2)}
+    assert rows[("knee_angle_r", 1.0)].worst_relative > 0.3
+    assert max(abs(p.path_moment - p.opensim_moment) for p in isometric_v2 if p.coordinate == "knee_angle_r") < 2.0
+    for c in ("hip_flexion_r", "ankle_angle_r", "hip_adduction_r"):
+        assert rows[(c, 1.0)].worst_relative <= 0.01
+
+
+def test_v4_moments_within_half_a_percent(isometric):
+    assert max(s.worst_relative for s in summarise(isometric) if not math.isnan(s.worst_relative)) <= 0.005
+    assert max(s.worst_absolute for s in summarise(isometric)) <= 1.0
+
+
 def test_the_ankle_is_no_longer_rigid_tendon(isometric):
     """The issue's numbers: plantarflexion at -40 deg about -23 N m (rigid tendons gave about -222), passive
     moment at +20 deg about -44 N m (rigid: -309)."""
@@ -225,9 +247,10 @@ def test_v2_geometry_matches_opensim_off_its_calibration_poses():
     assert max(max(g.length_rmse, g.moment_arm_rmse[0]) for g in one) <= 1e-3
 
 
-def test_knee_correction_reaches_the_knee(stepped):
-    """At rest after a reset the knee's applied force is exactly the correction, -F_T dr summed over the
-    corrected muscles (the damping compensation is D qvel = 0)."""
+def test_v2_knee_correction_reaches_the_knee(stepped):
+    """v2's stepper: at rest after a reset the knee's applied force is exactly its correction, -F_T dr summed
+    over the corrected muscles (the damping compensation is D qvel = 0). That sign is v2's error, kept so its
+    runs reproduce (v4 applies +F_T dr: tests/model/test_paths.py checks both against OpenSim)."""
     m, d, st = stepped
     standing_state(m, d)
     d.act[:] = 0.6
@@ -335,10 +358,11 @@ def test_joint_bounds_are_the_musculotendon_stiffness_over_a_step():
     np.testing.assert_allclose(got, h * h * expected, rtol=1e-9, atol=1e-12)
 
 
-def test_passive_drop_collapses_as_opensims():
+@pytest.mark.parametrize("physics", ["thelen", "thelen_v4"])
+def test_passive_drop_collapses_as_opensims(physics):
     """Standing at activation 0.05 with no excitation, the model collapses as OpenSim 4.6's passive drop does
-    (assets/musculoskeletal/opensim_reference): pelvis at 1.0 s 0.375 m in OpenSim; v2 within 4 cm (v1's rigid
-    tendons hold it at 0.52 m). A stepper whose implicit damping were too large would freeze it up."""
+    (assets/musculoskeletal/opensim_reference): pelvis at 1.0 s 0.375 m in OpenSim; v2 and v4 within 4 cm (v1's
+    rigid tendons hold it at 0.52 m). A stepper whose implicit damping were too large would freeze it up."""
     import csv
 
     from musclewalk.model.assets import PASSIVE_DROP_CSV
@@ -346,9 +370,9 @@ def test_passive_drop_collapses_as_opensims():
 
     with open(PASSIVE_DROP_CSV) as f:
         ref = {round(float(r["time"]), 2): float(r["pelvis_height_m"]) for r in csv.DictReader(f)}
-    m = load_model()
+    m = physics_model(physics)
     d = mujoco.MjData(m)
-    st = ThelenStepper(m, d)
+    st = ThelenStepper(m, d, version=4 if physics == "thelen_v4" else 2)
     standing_state(m, d)
     d.act[:] = 0.05
     st.forward()
