@@ -392,7 +392,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._renderer is None:
             from musclewalk.model.visuals import BodyRenderer
 
-            self._renderer = BodyRenderer(resolve_model(self.config.model), width=640, height=480)
+            self._renderer = BodyRenderer(resolve_model(self.config.model), width=640, height=480,
+                                          physics=self.config.physics)
         return self._renderer.render(self.physics.model, self.physics.data)
 
     def close(self) -> None:

@@ -179,17 +179,18 @@ def color_muscles(model: mujoco.MjModel, data: mujoco.MjData, activation: FloatA
 
 
 def visual_spec(model_file: str | os.PathLike[str], bones: bool = True, camera_distance: float = 2.6,
-                multisamples: int = 0) -> mujoco.MjSpec:
+                multisamples: int = 0, physics: str | None = None) -> mujoco.MjSpec:
     """The spec of ``model_file`` (MJCF) dressed for rendering: bone meshes (``bones``, :func:`add_bone_meshes`),
     :data:`FOLLOW_CAMERA` at ``camera_distance`` m, muscles a little wider (6 mm) so that their colour reads at
     that distance, translucent grey contact spheres (:data:`CONTACT_RGBA`, not the muscles' blue), world lights
     that track the body's centre of mass, a 2048-pixel shadow map and ``multisamples`` anti-aliasing samples
     (0: none; under software GL, llvmpipe, 0 renders a 640 x 480 frame in about 0.2 s, 4 in 0.5 s). Only
-    visual attributes change.
+    visual attributes change, after the model edits of ``physics`` (:func:`~musclewalk.model.stepping.
+    physics_spec`; None: none), so that a state of that physics' model fits.
 
     Raises:
         FileNotFoundError: ``model_file`` (or a mesh) does not exist.
-        ValueError: ``multisamples`` is negative.
+        ValueError: ``multisamples`` is negative, or ``physics`` is unknown.
     """
     path = Path(model_file)
     if not path.is_file():
@@ -197,6 +198,10 @@ def visual_spec(model_file: str | os.PathLike[str], bones: bool = True, camera_d
     if multisamples < 0:
         raise ValueError(f"multisamples must be >= 0, got {multisamples}")
     spec = mujoco.MjSpec.from_file(str(path))
+    if physics is not None:
+        from musclewalk.model.stepping import physics_spec
+
+        physics_spec(physics, spec)
     if bones:
         add_bone_meshes(spec)
     add_follow_camera(spec, distance=camera_distance)
@@ -226,6 +231,7 @@ class BodyRenderer:
         bones: draw the bone meshes (else the capsule stand-ins).
         camera_distance: distance of :data:`FOLLOW_CAMERA` from the body (m).
         multisamples: anti-aliasing samples (0: none, fastest; 4 for a still).
+        physics: the simulated model's physics, whose model edits the visual copy repeats (None: none).
 
     Raises:
         RenderingUnavailable: no OpenGL context could be started (``MUJOCO_GL=egl`` or ``osmesa`` without a
@@ -233,9 +239,10 @@ class BodyRenderer:
     """
 
     def __init__(self, model_file: str | os.PathLike[str], width: int = 640, height: int = 480,
-                 bones: bool = True, camera_distance: float = 2.6, multisamples: int = 0) -> None:
+                 bones: bool = True, camera_distance: float = 2.6, multisamples: int = 0,
+                 physics: str | None = None) -> None:
         self.model = visual_spec(model_file, bones=bones, camera_distance=camera_distance,
-                                 multisamples=multisamples).compile()
+                                 multisamples=multisamples, physics=physics).compile()
         self.data = mujoco.MjData(self.model)
         self.model_file = Path(model_file)
         self._renderer: mujoco.Renderer | None = open_renderer(self.model, height, width)

@@ -165,14 +165,16 @@ def test_render_bones_colours_and_following_camera() -> None:
         assert 50 < cols.mean() < 110 and rows.max() - rows.min() > 0.6 * f.shape[0]
 
 
-def test_env_render_leaves_the_trajectory_bit_identical() -> None:
-    """WalkEnv with render_mode='rgb_array', rendered every step, steps exactly as one without rendering."""
+@pytest.mark.parametrize("env_id", ["musclewalk/Walk2D-v2", "musclewalk/Walk2D-v4"])
+def test_env_render_leaves_the_trajectory_bit_identical(env_id) -> None:
+    """WalkEnv with render_mode='rgb_array', rendered every step, steps exactly as one without rendering (v4: its
+    visual copy has no path movers either)."""
     import gymnasium as gym
 
     import musclewalk.envs  # noqa: F401  (registers the ids)
 
-    plain = gym.make("musclewalk/Walk2D-v2")
-    shown = gym.make("musclewalk/Walk2D-v2", render_mode="rgb_array")
+    plain = gym.make(env_id)
+    shown = gym.make(env_id, render_mode="rgb_array")
     try:
         o1, _ = plain.reset(seed=3)
         o2, _ = shown.reset(seed=3)
@@ -192,3 +194,17 @@ def test_env_render_leaves_the_trajectory_bit_identical() -> None:
     finally:
         plain.close()
         shown.close()
+
+
+def test_visual_copy_of_v4_fits_its_state() -> None:
+    """The visual copy repeats the physics' model edits (v4: no path movers), so the env's qpos fits it; without
+    them it does not (no GL needed)."""
+    from musclewalk.envs.walk import WalkEnv
+
+    env = WalkEnv(model="gait14dof22musc_planar", physics="thelen_v4")
+    m = env.physics.model
+    dressed = V.visual_spec(PLANAR, bones=False, physics="thelen_v4").compile()
+    assert (dressed.nq, dressed.nv, dressed.nu) == (m.nq, m.nv, m.nu) == (m.nq, 9, 22)
+    assert V.visual_spec(PLANAR, bones=False).compile().nv == 19
+    with pytest.raises(ValueError, match="physics must be one of"):
+        V.visual_spec(PLANAR, bones=False, physics="thelen_v9")
