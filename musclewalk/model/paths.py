@@ -117,8 +117,9 @@ class KneePaths:
 
     Attributes:
         actuators: shape ``(k,)``, the corrected actuators' ids (those of the table's muscles in ``model``).
-        qpos_adr, dof_adr: shape ``(k,)``, the knee joint's qpos and dof address of each.
-        grid: shape ``(3, k)``: first knee angle (rad), grid step (rad), number of points.
+        qpos_adr, dof_adr: shape ``(k,)``, the qpos and dof address of each one's coordinate (its knee, or the
+            hip flexion for iliopsoas).
+        grid: shape ``(3, k)``: first coordinate value (rad), grid step (rad), number of points.
         dl, dr: shape ``(k, n)``: the length (m) and moment-arm (m) differences on the grid.
     """
 
@@ -163,7 +164,8 @@ class KneePaths:
             self.dr[k, : len(y)] = y
 
     def at(self, k: int, q: float) -> tuple[float, float]:
-        """``(dl, dr)`` (m) of the ``k``-th corrected actuator at knee angle ``q`` (rad; clamped to the grid)."""
+        """``(dl, dr)`` (m) of the ``k``-th corrected actuator at coordinate value ``q`` (rad; clamped to the
+        grid)."""
         q0, step, n = self.grid[:, k]
         x = np.arange(int(n)) * step + q0
         return float(np.interp(q, x, self.dl[k, : int(n)])), float(np.interp(q, x, self.dr[k, : int(n)]))

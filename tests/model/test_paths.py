@@ -147,3 +147,13 @@ def test_v2_stepper_keeps_its_sign(v4):
     assert _muscle_moments(m, d, dof) == pytest.approx(expected - twice_dr, rel=1e-4, abs=1e-3)
     with pytest.raises(ValueError, match="version must be 2 or 4"):
         ThelenStepper(m, mujoco.MjData(m), version=3)
+
+
+def test_physics_spec_and_fidelity_models_refuse_unknown_physics():
+    from musclewalk.model.fidelity import physics_model
+
+    with pytest.raises(ValueError, match="physics must be one of"):
+        physics_spec("thelen_v5", load_spec())
+    with pytest.raises(ValueError, match="need a Thelen physics"):
+        physics_model("musclewalk")
+    assert physics_model("thelen_v4").nv == 14 and physics_model("thelen").nv == 24
