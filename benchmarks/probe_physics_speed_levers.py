@@ -14,6 +14,12 @@ process only (no committed model changes):
   against this model, so the knee muscles keep OpenSim's lengths and knee moment arms; psoas loses its moving
   point's correction.
 
+The second lever is now shipped as physics v4 (``musclewalk/Walk3D-v4``, ``physics="thelen_v4"``), with the
+path correction's moment in OpenSim's sign and iliopsoas corrected too. This probe keeps v2's stepper (its sign
+error), whose correction is small only while the movers carry most of each path; without them it is up to 25 mm
+of moment arm applied the wrong way, which is why draft3 falls here within 2 s while it walks 4 of 5 perturbed
+starts on Walk3D-v4.
+
 For each: ``env.step`` throughput under uniform random excitations (simulated s per wall s, one core, resets
 left out) and the walker (default ``reflex_3d_1.25_v3_draft3.json``) on ``control evaluate``'s perturbed
 protocol (phase 0.4, reset noise 0.01, reset seeds 0..N-1, 20 s).
