@@ -41,6 +41,7 @@ from musclewalk.envs.rollout import Rollout, record_episode
 from musclewalk.model.render import render_frame, write_animation
 from musclewalk.motion.gait_metrics import (
     heel_strikes_from_grf,
+    knee_swing_peak,
     mean_stride_time,
     nanmean,
     rmse,
@@ -151,8 +152,7 @@ def gait_metrics(r: Rollout, extra: dict[str, FloatArray], ref: dict[str, FloatA
             c = segment_cycles(t, np.rad2deg(r.coordinate(f"{j}_{s}")), st, N_PHASE)
             cycles[f"{j}_{s}"] = c
             m[f"rmse_{j}_{s}"] = float(np.mean([rmse(ci, ref[j]) for ci in c])) if len(c) else float("nan")
-        kc = cycles[f"knee_angle_{s}"]
-        m[f"knee_swing_peak_{s}"] = float(np.mean(np.max(-kc, axis=1))) if len(kc) else float("nan")
+        m[f"knee_swing_peak_{s}"] = knee_swing_peak(t, np.rad2deg(r.coordinate(f"knee_angle_{s}")), st, N_PHASE)
     m["symmetry_index"] = step_symmetry_index(strikes["r"], strikes["l"])
     lean = np.rad2deg(np.abs(extra["torso_pitch"][1:]))
     m["trunk_lean_mean"] = float(np.mean(lean)) if lean.size else float("nan")

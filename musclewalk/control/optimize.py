@@ -23,6 +23,9 @@ its cost (:func:`episode_cost`) is
                                                     ``control evaluate``'s heel-strike-first share reads it)
     + clock_weight RMSE_clock                       hip / knee / ankle against the reference on the episode's
                                                     own clock (deg; :func:`clock_rmse`)
+    + knee_weight [knee_peak - knee_peak_max]+      mean over feet of the mean swing peak of knee flexion beyond
+                                                    knee_peak_max (deg; as ``control evaluate``'s
+                                                    knee_swing_peak; nothing for a foot with fewer than 2 strikes)
     + cadence_weight |T_stride - T_cycle|           mean stride time (heel strike to heel strike of one foot)
                                                     against the reference's cycle duration (s; the whole T_cycle
                                                     with fewer than 2 strikes a foot): smooth where the clock
@@ -88,6 +91,7 @@ from musclewalk.control import params as P
 from musclewalk.control.params import ReflexParams
 from musclewalk.motion.gait_metrics import (
     heel_strikes_from_grf,
+    knee_swing_peak,
     mean_stride_time,
     nanmean,
     segment_cycles,
@@ -181,6 +185,11 @@ class OptimizeConfig:
     heel_weight: float = field(default=0.0, metadata={
         "help": "cost per rad of the mean shortfall of the foot's pitch at heel strike below heel_pitch (a foot "
                 "landing flat or toes first pays; 0: off)"})
+    knee_weight: float = field(default=0.0, metadata={
+        "help": "cost per deg of the mean swing peak of knee flexion beyond knee_peak_max (mean over the feet; "
+                "0: off)"})
+    knee_peak_max: float = field(default=70.0, metadata={
+        "help": "swing knee flexion peak (deg) that costs nothing (issue 12's band is 45-70, humans about 60-70)"})
     heel_pitch: float = field(default=0.1, metadata={
         "help": "foot pitch at heel strike (rad, toes up; calcaneus angle about z) that costs nothing"})
     frontal_assist: float = field(default=0.0, metadata={
@@ -208,7 +217,7 @@ class OptimizeConfig:
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
                      "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist",
-                     "clock_weight", "cadence_weight", "heel_weight", "heel_pitch"):
+                     "clock_weight", "cadence_weight", "heel_weight", "heel_pitch", "knee_weight", "knee_peak_max"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -352,6 +361,8 @@ class EpisodeResult:
     heel_shortfall: float = float("nan")
     #: Mean stride time (s, :func:`stride_time`); NaN with fewer than 2 heel strikes of each foot.
     stride_time: float = float("nan")
+    #: Mean swing peak of knee flexion (deg, :func:`knee_peak`); NaN with fewer than 2 heel strikes of each foot.
+    knee_peak: float = float("nan")
 
 
 #: A sphere counts as loaded above this normal force (N).
@@ -400,6 +411,14 @@ def stride_time(rec: EpisodeRecord) -> float:
     t = np.arange(len(rec.grf_r)) * rec.dt
     per_foot = [mean_stride_time(heel_strikes_from_grf(t, g)) for g in (rec.grf_r, rec.grf_l)]
     return nanmean(per_foot)
+
+
+def knee_peak(rec: EpisodeRecord) -> float:
+    """Mean over the feet of the mean swing peak of knee flexion (deg,
+    :func:`musclewalk.motion.gait_metrics.knee_swing_peak`), from the episode's strikes; NaN when no foot has 2."""
+    t = np.arange(len(rec.grf_r)) * rec.dt + rec.dt
+    return nanmean([knee_swing_peak(t, np.rad2deg(rec.joints[f"knee_angle_{s}"]), heel_strikes_from_grf(t, g))
+                    for s, g in (("r", rec.grf_r), ("l", rec.grf_l))])
 
 
 #: Joints whose gait cycles the ``gait_weight`` term compares with the reference.
@@ -474,6 +493,9 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     if cfg.clock_weight > 0:
         c_rmse = clock_rmse(rec, phase, reference_motion(cfg.reference))
         cost += cfg.clock_weight * (NO_CYCLE_RMSE if math.isnan(c_rmse) else c_rmse)
+    knee = knee_peak(rec) if rec.joints else float("nan")
+    if cfg.knee_weight > 0 and not math.isnan(knee):
+        cost += cfg.knee_weight * max(knee - cfg.knee_peak_max, 0.0)
     stride = stride_time(rec)
     if cfg.cadence_weight > 0:
         cycle = reference_motion(cfg.reference).cycle_duration
@@ -489,7 +511,7 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         if cfg.gait_weight > 0:
             cost += cfg.gait_weight * g_rmse
     return EpisodeResult(phase, t, bool(rec.fell or rec.unstable), speed, effort, sym, lean, float(cost), g_rmse, sf,
-                         drift, yaw, flat, c_rmse, int(reset_seed), heel, stride)
+                         drift, yaw, flat, c_rmse, int(reset_seed), heel, stride, knee)
 
 
 _REFERENCES: dict[str, dict[str, FloatArray]] = {}

@@ -11,6 +11,7 @@ from musclewalk.motion.gait_metrics import (  # noqa: F401  (re-exported for com
     bilateral_sum,
     cumulative_rmse_deg,
     heel_strikes_from_grf,
+    knee_swing_peak,
     mean_bilateral,
     mean_stride_time,
     nanmean,

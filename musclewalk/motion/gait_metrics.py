@@ -241,6 +241,14 @@ def mean_stride_time(strikes: ArrayLike) -> float:
     return float(np.mean(np.diff(st))) if st.size >= 2 else float("nan")
 
 
+def knee_swing_peak(time: ArrayLike, knee_angle_deg: ArrayLike, strikes: ArrayLike, n_points: int = 101) -> float:
+    """Mean over the gait cycles between ``strikes`` (s) of the peak knee flexion (deg; OpenSim's knee angle is
+    negative in flexion, so the peak of ``-knee_angle_deg``, shape ``(n,)``, sampled at ``time``, shape ``(n,)``,
+    s; reached in swing). NaN with fewer than 2 strikes."""
+    cycles = segment_cycles(time, knee_angle_deg, strikes, n_points)
+    return float(np.mean(np.max(-cycles, axis=1))) if len(cycles) else float("nan")
+
+
 def step_symmetry_index(strikes_r: ArrayLike, strikes_l: ArrayLike) -> float:
     """Step-time symmetry index ``2 |T_r - T_l| / (T_r + T_l)`` (0 = symmetric; Robinson et al. 1987).
 

@@ -355,3 +355,33 @@ def test_stride_time_and_cadence_term_by_hand():
     assert episode_cost(still, on).cost - episode_cost(still, off).cost == pytest.approx(30.0 * cycle, rel=1e-9)
     with pytest.raises(ValueError, match="cadence_weight"):
         OptimizeConfig(cadence_weight=-1.0)
+
+
+def test_knee_peak_term_by_hand():
+    """Right knee flexed 80 deg and left 75 deg over the middle of every 1-s cycle: knee_peak is their mean, 77.5
+    deg, and knee_weight 2 beyond 70 deg costs 2 x 7.5; a peak under the bound costs nothing, and a record
+    without strikes is not charged (its other terms are)."""
+    from musclewalk.control.optimize import knee_peak
+    from musclewalk.motion.gait_metrics import knee_swing_peak
+
+    r = record(n=600)
+    t = np.arange(600) * 0.01
+    mid = ((t % 1.0) > 0.3) & ((t % 1.0) < 0.7)
+    r.joints["knee_angle_r"] = np.where(mid, -np.deg2rad(80.0), 0.0)
+    r.joints["knee_angle_l"] = np.where(mid, -np.deg2rad(75.0), 0.0)
+    assert knee_peak(r) == pytest.approx(77.5, abs=1e-9)
+    assert knee_swing_peak(t, np.where(mid, -80.0, 0.0), [0.0, 1.0, 2.0]) == pytest.approx(80.0)
+    assert math.isnan(knee_swing_peak(t, np.zeros(600), [1.0]))
+    on = OptimizeConfig(knee_weight=2.0, symmetry_weight=0, effort_weight=0, speed=1.0, lean_weight=0)
+    off = OptimizeConfig(symmetry_weight=0, effort_weight=0, speed=1.0, lean_weight=0)
+    res = episode_cost(r, on)
+    assert res.knee_peak == pytest.approx(77.5, abs=1e-9)
+    assert res.cost - episode_cost(r, off).cost == pytest.approx(2.0 * 7.5, rel=1e-9)
+    loose = OptimizeConfig(knee_weight=2.0, knee_peak_max=80.0, symmetry_weight=0, effort_weight=0, speed=1.0,
+                           lean_weight=0)
+    assert episode_cost(r, loose).cost == pytest.approx(episode_cost(r, off).cost)
+    still = dataclasses.replace(r, grf_r=np.full(600, 600.0), grf_l=np.full(600, 600.0))
+    assert math.isnan(episode_cost(still, on).knee_peak)
+    assert episode_cost(still, on).cost == pytest.approx(episode_cost(still, off).cost)
+    with pytest.raises(ValueError, match="knee_weight"):
+        OptimizeConfig(knee_weight=-1.0)
