@@ -14,6 +14,8 @@ CONTROLLERS = ASSETS_DIR / "controllers"
     ("reflex_2d_1.25_v2.json", 10.0, (0.0,)),
     # found from the nominal parameters in 3.8 min (30 s from 5 of 5 phases at 1.16-1.21 m/s)
     ("reflex_2d_1.25_v2_from_nominal.json", 30.0, (0.4,)),
+    # v4's physics (Walk2D-v4): 30 s from 5 of 5 phases at 1.21-1.25 m/s, every issue-12 target met
+    ("reflex_2d_1.25_v4.json", 10.0, (0.2,)),
     # the 3-D draft walks 15-20 s from phases 0, 0.4, 0.6, 0.8 (assets/controllers/README.md); 10 s here
     ("reflex_3d_1.25_v3_draft.json", 10.0, (0.0, 0.6)),
     # draft2 (steering, version 2): 20 s from phases 0 and 0.4 and from 10 of 20 random ones
@@ -91,3 +93,17 @@ def test_optimizer_reads_the_strike_pitch_as_control_evaluate_does():
         assert np.mean(np.interp(st, t, rec.foot_pitch[s]) > 0) == pytest.approx(e[f"heel_strike_first_{s}"])
     assert e["heel_strike_first_l"] == pytest.approx(21 / 22)
     assert 0.03 < heel_shortfall(rec, 0.1) < 0.08  # the mean pitch at strike is 2.4-3.3 deg, 0.1 rad is 5.7
+
+
+def test_v4_walker_swings_the_knee_as_humans_and_strikes_heel_first():
+    """reflex_2d_1.25_v4 on Walk2D-v4: knee flexion peak 63 deg in swing (target 45-70; the first stage from
+    nominal, without the knee term, swung it to 79) and every strike heel first (README: v4 section)."""
+    from musclewalk.control.gait import evaluate_params
+
+    res = evaluate_params(CONTROLLERS / "reflex_2d_1.25_v4.json", seconds=30.0, phases=(0.6,))
+    e = res["episodes"][0]
+    assert not e["fell"]
+    for s in "rl":
+        assert 55.0 < e[f"knee_swing_peak_{s}"] < 70.0, (s, e[f"knee_swing_peak_{s}"])
+        assert e[f"heel_strike_first_{s}"] == 1.0
+        assert 0.55 <= e[f"stance_fraction_{s}"] <= 0.65
