@@ -165,40 +165,33 @@ def moment_arms_2d() -> None:
             "moment_arm_a_m", "moment_arm_b_m"], rows)
 
 
-def knee_paths() -> None:
+def _path_table(coordinate: str, muscles: tuple[str, ...], degrees: range, name: str) -> None:
+    """Musculotendon length and moment arm about ``coordinate`` (``{side}`` filled with r and l) of each of
+    ``muscles`` (``<muscle>_<side>``) on the 1-deg grid ``degrees``, the other coordinates at 0, to the package
+    data file ``name``."""
     model, state = _model()
     cs = model.getCoordinateSet()
     rows = []
     for side in ("r", "l"):
-        knee = cs.get(f"knee_angle_{side}")
-        for deg in range(-120, 11):
+        coord = cs.get(coordinate.format(side=side))
+        for deg in degrees:
             _zero_pose(model, state)
-            knee.setValue(state, math.radians(deg), False)
+            coord.setValue(state, math.radians(deg), False)
             model.realizePosition(state)
-            for mus in KNEE_MUSCLES:
+            for mus in muscles:
                 m = model.getMuscles().get(f"{mus}_{side}")
-                rows.append([f"{mus}_{side}", f"knee_angle_{side}", math.radians(deg), m.getLength(state),
-                             m.computeMomentArm(state, knee)])
+                rows.append([f"{mus}_{side}", coord.getName(), math.radians(deg), m.getLength(state),
+                             m.computeMomentArm(state, coord)])
     PACKAGE_DATA.mkdir(exist_ok=True)
-    _write(PACKAGE_DATA / "gait14dof22musc_knee_paths.csv",
-           ["muscle", "coordinate", "coordinate_value_rad", "mtu_length_m", "moment_arm_m"], rows)
+    _write(PACKAGE_DATA / name, ["muscle", "coordinate", "coordinate_value_rad", "mtu_length_m", "moment_arm_m"], rows)
+
+
+def knee_paths() -> None:
+    _path_table("knee_angle_{side}", KNEE_MUSCLES, range(-120, 11), "gait14dof22musc_knee_paths.csv")
 
 
 def hip_paths() -> None:
-    model, state = _model()
-    cs = model.getCoordinateSet()
-    rows = []
-    for side in ("r", "l"):
-        hip = cs.get(f"hip_flexion_{side}")
-        for deg in range(-120, 121):
-            _zero_pose(model, state)
-            hip.setValue(state, math.radians(deg), False)
-            model.realizePosition(state)
-            m = model.getMuscles().get(f"iliopsoas_{side}")
-            rows.append([f"iliopsoas_{side}", f"hip_flexion_{side}", math.radians(deg), m.getLength(state),
-                         m.computeMomentArm(state, hip)])
-    _write(PACKAGE_DATA / "gait14dof22musc_hip_paths.csv",
-           ["muscle", "coordinate", "coordinate_value_rad", "mtu_length_m", "moment_arm_m"], rows)
+    _path_table("hip_flexion_{side}", ("iliopsoas",), range(-120, 121), "gait14dof22musc_hip_paths.csv")
 
 
 if __name__ == "__main__":
