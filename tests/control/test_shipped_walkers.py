@@ -107,3 +107,17 @@ def test_v4_walker_swings_the_knee_as_humans_and_strikes_heel_first():
         assert 55.0 < e[f"knee_swing_peak_{s}"] < 70.0, (s, e[f"knee_swing_peak_{s}"])
         assert e[f"heel_strike_first_{s}"] == 1.0
         assert 0.55 <= e[f"stance_fraction_{s}"] <= 0.65
+
+
+def test_v4_3d_draft_walks_from_perturbed_starts():
+    """reflex_3d_1.25_v4_draft on Walk3D-v4's perturbed protocol (reset seeds 5 and 9, outside its 8 training draws
+    of each generation): 20 s at 1.15-1.35 m/s, drift under 0.3 m, knee peak within 45-70 deg (README: 10 of 10
+    seeds)."""
+    from musclewalk.control.gait import evaluate_params
+
+    res = evaluate_params(CONTROLLERS / "reflex_3d_1.25_v4_draft.json", seconds=20.0, phases=(0.4,),
+                          reset_noise=0.01, reset_seeds=(5, 9))
+    for e in res["episodes"]:
+        assert not e["fell"] and e["duration"] == pytest.approx(20.0), e["reset_seed"]
+        assert 1.15 < e["speed"] < 1.35 and e["lateral_drift"] < 0.3, e["reset_seed"]
+        assert 45.0 < e["knee_swing_peak_r"] < 70.0 and 45.0 < e["knee_swing_peak_l"] < 70.0
