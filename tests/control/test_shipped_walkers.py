@@ -121,3 +121,19 @@ def test_v4_3d_draft_walks_from_perturbed_starts():
         assert not e["fell"] and e["duration"] == pytest.approx(20.0), e["reset_seed"]
         assert 1.15 < e["speed"] < 1.35 and e["lateral_drift"] < 0.3, e["reset_seed"]
         assert 45.0 < e["knee_swing_peak_r"] < 70.0 and 45.0 < e["knee_swing_peak_l"] < 70.0
+
+
+def test_v4_clock_walker_keeps_the_reference_clock():
+    """The v4 demonstrator for PPO: over 10 s from phase 0.2 its RMSE on the reference's clock is about 12 deg where
+    the v4 walker it started from drifts (about 19; README, v4 clock section)."""
+    from musclewalk.control.optimize import clock_rmse, reference_motion
+
+    ref = reference_motion()
+    rmse = {}
+    for name in ("reflex_2d_1.25_v4_clock.json", "reflex_2d_1.25_v4.json"):
+        p = ReflexParams.load(CONTROLLERS / name)
+        assert p.env_id == "musclewalk/Walk2D-v4"
+        rec = run_episode(p, p.env_id, p.env_kwargs, 10.0, 0.2)
+        assert not rec.fell, name
+        rmse[name] = clock_rmse(rec, 0.2, ref)
+    assert rmse["reflex_2d_1.25_v4_clock.json"] < 14.0 < 17.0 < rmse["reflex_2d_1.25_v4.json"]
