@@ -228,7 +228,8 @@ class WalkEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     - v4 (``Walk3D-v4``, ``Walk2D-v4``; ``physics='thelen_v4'``): v3's physics (v2's in 2-D) with two changes.
       The path correction's moment has OpenSim's sign: v2's stepper applied ``F_T (r - dr)`` where OpenSim's
       moment arm is ``r + dr``, so the knee muscles' knee moment was off by ``2 F_T dr`` (at activation 0.5:
-      -5 % at 11 deg of flexion, +17 % at 46 deg, -42 % at 86 deg; ``tests/model/test_paths.py``). And the 10
+      -5 % at 11 deg of flexion, +17 % at 46 deg, -42 % at 86 deg; ``tests/model/test_paths.py`` checks both
+      signs against OpenSim's tables). And the 10
       path movers (coupled joints carrying moving and conditional path points) are gone: each point is fixed
       where its coordinate is 0 and OpenSim's path tables for the knee muscles and iliopsoas carry the difference
       (nv 24 -> 14 in 3-D), which makes ``env.step`` faster (``benchmarks/bench_env.py``). Same observation
