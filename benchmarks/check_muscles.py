@@ -41,7 +41,8 @@ from musclewalk.model.fidelity import (
     step_response,
     summarise,
 )
-from musclewalk.model.paths import KNEE_PATHS_CSV, V4_PATH_TABLES, KneePaths
+from musclewalk.model.paths import PATH_TABLES, KneePaths
+from musclewalk.model.stepping import THELEN_VERSIONS
 
 DATA = Path(__file__).resolve().parents[1] / "tests" / "data"
 
@@ -95,7 +96,7 @@ FULL_RANGE_DEG = {"hip_flexion": (-30.0, 90.0), "knee_angle": (-120.0, 10.0), "a
 def geometry(physics: str | None) -> None:
     """Lengths and moment arms of ``physics``' model and path tables (None: the committed model's tendons alone)."""
     m = physics_model(physics) if physics else load_model()
-    paths = None if physics is None else KneePaths(m, V4_PATH_TABLES if physics == "thelen_v4" else KNEE_PATHS_CSV)
+    paths = None if physics is None else KneePaths(m, PATH_TABLES[THELEN_VERSIONS[physics]])
     which = {None: "v0/v1 (MuJoCo's tendons alone)", "thelen": "v2 (MuJoCo's tendons + OpenSim's knee paths)",
              "thelen_v4": "v4 (no path movers; MuJoCo's tendons + OpenSim's knee and iliopsoas paths)"}[physics]
     one = moment_arms_1d(m, DATA / "gait14dof22musc_mtu_curves.csv", FULL_RANGE_DEG, paths)

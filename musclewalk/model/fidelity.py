@@ -26,7 +26,7 @@ from musclewalk.model import thelen as T
 from musclewalk.model.assets import load_spec
 from musclewalk.model.kinematics import apply_couplings, mtu_length_and_moment_arm, set_coordinates
 from musclewalk.model.paths import KneePaths
-from musclewalk.model.stepping import ThelenStepper, make_stepper, physics_spec
+from musclewalk.model.stepping import THELEN_VERSIONS, ThelenStepper, physics_spec
 
 FloatArray = NDArray[np.float64]
 
@@ -36,7 +36,12 @@ WALKING_RANGE_DEG = {"hip_flexion_r": (-30.0, 60.0), "knee_angle_r": (-90.0, 0.0
 
 
 #: The physics versions with Thelen muscles these checks run on.
-THELEN_PHYSICS = ("thelen", "thelen_v4")
+THELEN_PHYSICS = tuple(THELEN_VERSIONS)
+
+
+def _check_thelen(physics: str) -> None:
+    if physics not in THELEN_PHYSICS:
+        raise ValueError(f"the fidelity checks need a Thelen physics {THELEN_PHYSICS}, got {physics!r}")
 
 
 def physics_model(physics: str = "thelen", name: str = "gait14dof22musc") -> mujoco.MjModel:
@@ -46,17 +51,13 @@ def physics_model(physics: str = "thelen", name: str = "gait14dof22musc") -> muj
     Raises:
         ValueError: a physics without Thelen muscles.
     """
-    if physics not in THELEN_PHYSICS:
-        raise ValueError(f"the fidelity checks need a Thelen physics {THELEN_PHYSICS}, got {physics!r}")
+    _check_thelen(physics)
     return physics_spec(physics, load_spec(name)).compile()
 
 
 def _thelen_stepper(model: mujoco.MjModel, data: mujoco.MjData, physics: str) -> ThelenStepper:
-    if physics not in THELEN_PHYSICS:
-        raise ValueError(f"the fidelity checks need a Thelen physics {THELEN_PHYSICS}, got {physics!r}")
-    stepper = make_stepper(physics, model, data)
-    assert isinstance(stepper, ThelenStepper)
-    return stepper
+    _check_thelen(physics)
+    return ThelenStepper(model, data, version=THELEN_VERSIONS[physics])
 
 
 def applied_moment(model: mujoco.MjModel, data: mujoco.MjData, coordinate: str, step: float = 1e-6) -> float:

@@ -47,6 +47,8 @@ KNEE_PATHS_CSV = Path(__file__).resolve().parent / "data" / "gait14dof22musc_kne
 HIP_PATHS_CSV = Path(__file__).resolve().parent / "data" / "gait14dof22musc_hip_paths.csv"
 #: The tables of physics v4, whose model has no path movers (:func:`remove_path_movers`).
 V4_PATH_TABLES: tuple[Path, ...] = (KNEE_PATHS_CSV, HIP_PATHS_CSV)
+#: The path tables of each Thelen physics version (:class:`~musclewalk.model.stepping.ThelenStepper`'s ``version``).
+PATH_TABLES: dict[int, tuple[Path, ...]] = {2: (KNEE_PATHS_CSV,), 4: V4_PATH_TABLES}
 #: Bodies lighter than this (kg) are the builder's massless carriers of moving path points.
 MOVER_MASS_MAX = 1e-4
 

@@ -46,6 +46,8 @@ FloatArray = NDArray[np.float64]
 #: replaced by OpenSim's path tables (``"thelen_v4"``, v4: :func:`physics_spec`), or the MJCF as it is (MuJoCo's
 #: muscles and the model's own integrator, ``implicitfast`` for the committed models; v0).
 PHYSICS = ("musclewalk", "mujoco", "thelen", "thelen_v4")
+#: The physics choices stepped by :class:`ThelenStepper`, and the version of each.
+THELEN_VERSIONS: dict[str, int] = {"thelen": 2, "thelen_v4": 4}
 
 
 def physics_spec(physics: str, spec: mujoco.MjSpec) -> mujoco.MjSpec:
@@ -217,16 +219,16 @@ class ThelenStepper(HillStepper):
 
     def __init__(self, model: mujoco.MjModel, data: mujoco.MjData, version: int = 2) -> None:
         from musclewalk.model import thelen as T
-        from musclewalk.model.paths import KNEE_PATHS_CSV, V4_PATH_TABLES, KneePaths
+        from musclewalk.model.paths import PATH_TABLES, KneePaths
 
-        if version not in (2, 4):
+        if version not in PATH_TABLES:
             raise ValueError(f"ThelenStepper version must be 2 or 4, got {version!r}")
         tprm = T.thelen_parameters(model)
         #: the physics version (2: v2's correction sign; 4: OpenSim's, with the hip's table)
         self.version = version
         #: OpenSim's paths for the corrected muscles (:mod:`musclewalk.model.paths`): those crossing a knee, and
         #: in v4 iliopsoas over hip flexion
-        self.knee_paths = kp = KneePaths(model, V4_PATH_TABLES if version == 4 else KNEE_PATHS_CSV)
+        self.knee_paths = kp = KneePaths(model, PATH_TABLES[version])
         super().__init__(model, data)
         self._thelen_module = T
         #: shape ``(nu, thelen.TP_SIZE)``: the Thelen parameters per actuator (``thelen.TP_*``)
@@ -266,6 +268,6 @@ def make_stepper(physics: str, model: mujoco.MjModel, data: mujoco.MjData) -> Hi
         raise ValueError(f"physics must be one of {PHYSICS}, got {physics!r}")
     if physics == "mujoco":
         return None
-    if physics == "thelen_v4":
-        return ThelenStepper(model, data, version=4)
-    return ThelenStepper(model, data) if physics == "thelen" else HillStepper(model, data)
+    if physics in THELEN_VERSIONS:
+        return ThelenStepper(model, data, version=THELEN_VERSIONS[physics])
+    return HillStepper(model, data)

@@ -14,7 +14,7 @@ from musclewalk.model.assets import load_model
 from musclewalk.model.fidelity import isometric_points, physics_model, step_response, summarise
 from musclewalk.model.muscle import thelen_active_fl, thelen_fv, thelen_passive_fl
 from musclewalk.model.simulate import random_excitation, simulate, standing_state
-from musclewalk.model.stepping import ThelenStepper
+from musclewalk.model.stepping import ThelenStepper, make_stepper
 
 from ._helpers import DATA
 
@@ -372,7 +372,7 @@ def test_passive_drop_collapses_as_opensims(physics):
         ref = {round(float(r["time"]), 2): float(r["pelvis_height_m"]) for r in csv.DictReader(f)}
     m = physics_model(physics)
     d = mujoco.MjData(m)
-    st = ThelenStepper(m, d, version=4 if physics == "thelen_v4" else 2)
+    st = make_stepper(physics, m, d)
     standing_state(m, d)
     d.act[:] = 0.05
     st.forward()
