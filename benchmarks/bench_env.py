@@ -12,11 +12,17 @@ Prints, per registered id:
 - a 2-worker ``SubprocVecEnv`` and a 2-worker ``DummyVecEnv`` (total env steps/s, simulated s per wall s).
 
     python benchmarks/bench_env.py [--steps 20000] [--ids musclewalk/Walk3D-v1]
+        [--env-kwargs '{}' '{"physics_timestep": 0.0025}'] [--repeats 1]
+
+``--env-kwargs`` gives one or more variants (JSON objects of env kwargs), each measured on every id in the same
+run, ``--repeats`` times in turn (so a busy machine slows them alike); the raw physics is the variant's own model
+(``musclewalk.envs.walk.wearer_spec`` of the env's config: its physics' edits, torsional friction, timestep).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
 
@@ -29,12 +35,12 @@ import numpy as np  # noqa: E402
 import musclewalk.envs  # noqa: E402,F401  (registers the ids)
 from musclewalk.envs import ENV_IDS  # noqa: E402
 from musclewalk.envs.physics import instrument  # noqa: E402
-from musclewalk.model.assets import resolve_model  # noqa: E402
-from musclewalk.model.stepping import make_stepper, physics_spec  # noqa: E402
+from musclewalk.envs.walk import wearer_spec  # noqa: E402
+from musclewalk.model.stepping import make_stepper  # noqa: E402
 
 
-def env_throughput(env_id: str, steps: int) -> dict[str, float]:
-    env = gym.make(env_id)
+def env_throughput(env_id: str, steps: int, env_kwargs: dict[str, object] | None = None) -> dict[str, float]:
+    env = gym.make(env_id, **(env_kwargs or {}))
     u = env.unwrapped
     env.reset(seed=0)
     actions = np.random.default_rng(0).uniform(0.0, 1.0, (steps, env.action_space.shape[0])).astype(np.float32)
@@ -54,8 +60,7 @@ def env_throughput(env_id: str, steps: int) -> dict[str, float]:
             resets += 1
     sim = steps * u.dt
     # raw physics: the same model (with the env's sensors) and stepping, the same simulated time
-    spec = physics_spec(u.physics.scheme, mujoco.MjSpec.from_file(str(resolve_model(u.config.model))))
-    m = instrument(spec).compile()
+    m = instrument(wearer_spec(u.config)).compile()
     d = mujoco.MjData(m)
     d.qpos[:] = u.physics.data.qpos
     stepper = make_stepper(u.physics.scheme, m, d)
@@ -103,16 +108,21 @@ def main() -> None:
     p.add_argument("--steps", type=int, default=20000, help="env steps per measurement")
     p.add_argument("--ids", nargs="*", default=sorted(ENV_IDS, reverse=True))
     p.add_argument("--no-vec", action="store_true", help="skip the VecEnv measurements")
+    p.add_argument("--env-kwargs", type=json.loads, nargs="+", default=[{}], help="variants: JSON env kwargs")
+    p.add_argument("--repeats", type=int, default=1, help="measurements of each (id, variant), in turn")
     a = p.parse_args()
     print(f"mujoco {mujoco.__version__}, {os.cpu_count()} cores, {a.steps} steps per figure\n")
     print("| env | env.step steps/s | env.step sim s/wall s | with resets | reset (ms) | raw physics sim s/wall s "
           "| env / raw time |")
     print("|---|---|---|---|---|---|---|")
-    for env_id in a.ids:
-        r = env_throughput(env_id, a.steps)
-        print(f"| {env_id} | {r['env_steps_per_s']:.0f} | {r['env_sim_per_wall']:.1f} | "
-              f"{r['with_resets_sim_per_wall']:.1f} ({r['resets']} resets) | {r['reset_ms']:.2f} | "
-              f"{r['raw_sim_per_wall']:.1f} | {r['ratio']:.2f}x |")
+    for _ in range(a.repeats):
+        for env_id in a.ids:
+            for kw in a.env_kwargs:
+                r = env_throughput(env_id, a.steps, kw)
+                label = env_id + (f" {json.dumps(kw)}" if kw else "")
+                print(f"| {label} | {r['env_steps_per_s']:.0f} | {r['env_sim_per_wall']:.1f} | "
+                      f"{r['with_resets_sim_per_wall']:.1f} ({r['resets']} resets) | {r['reset_ms']:.2f} | "
+                      f"{r['raw_sim_per_wall']:.1f} | {r['ratio']:.2f}x |", flush=True)
     if a.no_vec:
         return
     print("\n| env | VecEnv (2 workers) | steps/s | sim s/wall s |")

@@ -11,12 +11,18 @@ over 0-10 mm: samples, median MuJoCo force, median Hunt-Crossley force and their
 penetration, the largest sphere and foot forces, and how deep the Hunt-Crossley law would let that foot force
 push the foot (a heel and two toes sharing it as they did).
 
-    python benchmarks/check_contact_law.py [--params FILE ...] [--seconds 10]
+    python benchmarks/check_contact_law.py [--params FILE ...] [--seconds 10] [--phase 0] [--reset-noise 0]
+        [--seeds 0] [--env-kwargs '{"physics_timestep": 0.0025}']
+
+Each file's walk uses the file's own env and env kwargs, updated by ``--env-kwargs`` (e.g. a smaller physics
+timestep); ``--reset-noise`` > 0 perturbs the start as ``control evaluate --reset-noise`` does, once per reset seed
+of ``--seeds``. The figures are over all of a file's episodes; an episode that falls is reported.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 
 import mujoco
 import numpy as np
@@ -29,13 +35,16 @@ WALKERS = ("assets/controllers/reflex_2d_1.25_v2_footflat.json", "assets/control
 BANDS_MM = (0.0, 2.0, 4.0, 6.0, 8.0, 10.0)
 
 
-def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], list[float], float]:
+def samples(params_file: str, seconds: float, phase: float = 0.0, seed: int = 0, reset_noise: float = 0.0,
+            env_kwargs: dict[str, object] | None = None) -> tuple[np.ndarray, list[str], list[float], float, float]:
     """``(n, 5)`` rows of (sphere index, radius m, depth m, rate m/s, MuJoCo normal force N), the sphere names and
-    radii (m), and the largest total force on one foot (N)."""
-    c = ReflexController(ReflexParams.load(params_file))
+    radii (m), the largest total force on one foot (N) and the simulated time walked (s)."""
+    p = ReflexParams.load(params_file)
+    kw = {**p.env_kwargs, **(env_kwargs or {})}
+    if reset_noise > 0:
+        kw.update(init="reference", reset_noise_scale=reset_noise)
+    c = ReflexController(p, None, kw)
     env = c.make_env(int(round(seconds / 0.01)))
-    env.reset(seed=0, options={"phase": 0.0})
-    c.reset(env)
     u = env.unwrapped
     ph = u.physics
     m, d = ph.model, ph.data
@@ -43,10 +52,11 @@ def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], li
     names = list(ph.contact_spheres)
     index = {g: k for k, g in enumerate(geoms)}
     rows, foot_peak = [], 0.0
-    obs, _ = env.reset(seed=0, options={"phase": 0.0})
+    obs, _ = env.reset(seed=seed, options={"phase": phase})
     c.reset(env)
     vel, f = np.zeros(6), np.zeros(6)
     s = mujoco.MjData(m)
+    walked = 0.0
     for _ in range(int(round(seconds / 0.01))):
         obs, _, term, trunc, _ = env.step(c.act(obs))
         loads = ph.sphere_loads()
@@ -62,21 +72,31 @@ def samples(params_file: str, seconds: float) -> tuple[np.ndarray, list[str], li
             mujoco.mj_contactForce(m, s, i, f)
             mujoco.mj_objectVelocity(m, s, mujoco.mjtObj.mjOBJ_GEOM, geoms[g], vel, 0)
             rows.append((g, float(m.geom_size[geoms[g], 0]), -float(con.dist), -float(vel[4]), float(f[0])))
+        walked += float(u.dt)
         if term or trunc:
             break
     env.close()
-    return np.asarray(rows), names, [float(m.geom_size[g, 0]) for g in geoms], foot_peak
+    return np.asarray(rows), names, [float(m.geom_size[g, 0]) for g in geoms], foot_peak, walked
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--params", nargs="+", default=list(WALKERS))
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--phase", type=float, default=0.0, help="reference phase of every start (cycles)")
+    ap.add_argument("--reset-noise", type=float, default=0.0, help="start perturbation (rad, rad/s; 0: none)")
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0], help="reset seeds, one episode each")
+    ap.add_argument("--env-kwargs", type=json.loads, default={}, help="JSON object over the files' env kwargs")
     a = ap.parse_args()
     for path in a.params:
-        rows, names, radii, foot_peak = samples(path, a.seconds)
+        runs = [samples(path, a.seconds, a.phase, seed, a.reset_noise, a.env_kwargs) for seed in a.seeds]
+        rows = np.concatenate([r[0] for r in runs])
+        names, radii, foot_peak = runs[0][1], runs[0][2], max(r[3] for r in runs)
+        walked = [r[4] for r in runs]
         hc = np.array([float(hunt_crossley_normal_force(r, dep, rate)) for _, r, dep, rate, _ in rows])
-        print(f"\n{path}: {len(rows)} sphere-contact samples over {a.seconds:g} s")
+        fell = [f"seed {sd}: {w:.2f} s" for sd, w in zip(a.seeds, walked) if w < a.seconds - 1e-9]
+        print(f"\n{path} {a.env_kwargs or ''}: {len(rows)} sphere-contact samples over {len(runs)} episode(s) of "
+              f"{a.seconds:g} s (phase {a.phase:g}, reset noise {a.reset_noise:g}); fell: {', '.join(fell) or 'none'}")
         print("depth band (mm) | samples | MuJoCo force, median (N) | Hunt-Crossley at the same samples (N) | ratio")
         depth_mm = rows[:, 2] * 1e3
         for lo, hi in zip(BANDS_MM, BANDS_MM[1:]):

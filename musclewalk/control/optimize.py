@@ -29,7 +29,9 @@ its cost (:func:`episode_cost`) is
     + cadence_weight |T_stride - T_cycle|           mean stride time (heel strike to heel strike of one foot)
                                                     against the reference's cycle duration (s; the whole T_cycle
                                                     with fewer than 2 strikes a foot): smooth where the clock
-                                                    term is flat (out of phase, any cadence drifts alike)
+                                                    term is flat (out of phase, any cadence drifts alike);
+                                                    ``stride_time`` replaces T_cycle (a cadence reached in
+                                                    steps, each stage a little nearer the reference's)
 
 and the candidate's cost is the mean over its starts. With ``phase_jitter`` j > 0 the starts are drawn anew
 every generation (:func:`generation_phases`: each phase moved by U(-j, j) of a cycle, one draw for the whole
@@ -174,6 +176,8 @@ class OptimizeConfig:
     cadence_weight: float = field(default=0.0, metadata={
         "help": "cost per s of |mean stride time - the reference's cycle duration| (0: off): steers the cadence "
                 "toward the reference's, which the clock term only rewards once it is nearly matched"})
+    stride_time: float | None = field(default=None, metadata={
+        "help": "the cadence term's target stride time (s); none: the reference's cycle duration"})
     stance_weight: float = field(default=0.0, metadata={
         "help": "cost per unit of |stance fraction - 0.6| (0: off)"})
     drift_weight: float = field(default=0.0, metadata={
@@ -225,6 +229,8 @@ class OptimizeConfig:
             raise ValueError(f"OptimizeConfig.frontal_sigma must be > 0 or none, got {self.frontal_sigma!r}")
         if self.max_minutes is not None and not self.max_minutes > 0:
             raise ValueError(f"OptimizeConfig.max_minutes must be > 0 or none, got {self.max_minutes!r}")
+        if self.stride_time is not None and not (math.isfinite(self.stride_time) and 0.3 <= self.stride_time <= 3.0):
+            raise ValueError(f"OptimizeConfig.stride_time must be in [0.3, 3] s or none, got {self.stride_time!r}")
         self._check_starts()
 
     def _check_starts(self) -> None:
@@ -498,7 +504,7 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
         cost += cfg.knee_weight * max(knee - cfg.knee_peak_max, 0.0)
     stride = stride_time(rec)
     if cfg.cadence_weight > 0:
-        cycle = reference_motion(cfg.reference).cycle_duration
+        cycle = reference_motion(cfg.reference).cycle_duration if cfg.stride_time is None else cfg.stride_time
         cost += cfg.cadence_weight * (cycle if math.isnan(stride) else abs(stride - cycle))
     fell = bool(rec.fell or rec.unstable)
     if fell and cfg.fall_survival_only:

@@ -73,6 +73,10 @@ class WalkConfig:
         "help": "torsional friction of each foot contact sphere (m: the largest torque about the contact normal "
                 "per newton of normal force, (2/3) mu a for a contact patch of radius a under uniform pressure); "
                 "0: none, MuJoCo condim 3, a foot on one sphere pivots freely (v2 and earlier)"})
+    physics_timestep: float | None = field(default=None, metadata={
+        "help": "physics step (s; control_dt must be a multiple of it); None: the model's, 0.005. 0.0025 keeps the "
+                "feet within 10 mm of the ground while walking (a loaded sphere that leaves the ground for one step "
+                "lets the muscles slam the foot in), at about 0.6-0.85x the speed"})
     frontal_assist: float = field(default=0.0, metadata={
         "help": "training aid (3-D): strength of a virtual spring-damper holding the pelvis level and on heading and "
                 "the hips unadducted (musclewalk.envs.assist; 1: nearly planar); 0: none, as in every registered env"})
@@ -101,6 +105,10 @@ class WalkConfig:
             raise ValueError(f"max_tracking_rmse must be > 0 rad or None, got {self.max_tracking_rmse!r}")
         if not (self.control_dt > 0 and math.isfinite(self.control_dt)):
             raise ValueError(f"control_dt must be > 0 s, got {self.control_dt!r}")
+        if self.physics_timestep is not None and not (math.isfinite(self.physics_timestep)
+                                                      and 0 < self.physics_timestep <= self.control_dt):
+            raise ValueError(f"physics_timestep must be in (0, control_dt {self.control_dt}] s or None, got "
+                             f"{self.physics_timestep!r}")
         check_finite_nonnegative(self, ("imitation_weight", "goal_weight", "effort_weight", "position_weight",
                                         "velocity_weight", "position_scale", "velocity_scale", "goal_scale",
                                         "reset_noise_scale", "foot_torsional_friction", "frontal_assist"))

@@ -24,6 +24,17 @@ from numpy.typing import NDArray
 
 from musclewalk.atomic_io import atomic_write_bytes
 from musclewalk.envs.walk import WalkEnv
+from musclewalk.motion.gait_metrics import (
+    DISPLACEMENTS,
+    TABLE_MUSCLES,
+    cumulative_rmse_deg,
+    heel_strikes_from_grf,
+    mean_bilateral,
+    nanmean,
+    per_dof_rmse,
+    stance_fraction,
+    step_symmetry_index,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -226,3 +237,41 @@ def record_episode(env: Any, policy: Policy, seed: int = 0, max_steps: int | Non
         rewards={k2: np.asarray(v, dtype=np.float64) for k2, v in rewards.items()},
         terminated=bool(terminated), truncated=bool(truncated or (max_steps is not None and k >= max_steps)),
         sim_unstable=unstable, cycle_duration=float(ref.cycle_duration), seed=seed)
+
+
+#: The walking criterion of ``walks_10s``: the speed band (m/s) and the shortest duration (s).
+WALK_SPEED_M_S, WALK_DURATION_S = (1.0, 1.4), 10.0
+
+
+def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
+    """Metrics of one rollout (defined in :data:`musclewalk.evaluation.evaluate.DEFINITIONS`, which writes them):
+    cumulative and per-DoF RMSE (deg; m for translations) on the env's phase clock, speed (m/s), ``walks_10s``, heel
+    strikes (s), stance fractions, step symmetry, summed muscle read-outs and mean reward terms."""
+    free = [r.coordinate_names.index(c) for c in r.free_coordinates]
+    # displacements (pelvis_tx, pelvis_tz) from the reset state; the errors over the policy's frames 1..n_steps
+    q = r.coordinates[:, free].copy()
+    ref = r.reference[:, free].copy()
+    for j, c in enumerate(r.free_coordinates):
+        if c in DISPLACEMENTS:
+            q[:, j] -= q[0, j]
+            ref[:, j] -= ref[0, j]
+    steps = slice(1, None) if r.n_steps >= 1 else slice(None)
+    per = per_dof_rmse(r.free_coordinates, q[steps], ref[steps], displacements=False)
+    strikes = {s: heel_strikes_from_grf(r.time, r.vertical_grf(s), grf_threshold) for s in "rl"}
+    tx = r.coordinate_names.index("pelvis_tx")
+    speed = float((r.coordinates[-1, tx] - r.coordinates[0, tx]) / r.duration) if r.duration > 0 else float("nan")
+    walks = (not r.terminated and not r.sim_unstable and r.duration >= WALK_DURATION_S - 1e-9
+             and WALK_SPEED_M_S[0] <= speed <= WALK_SPEED_M_S[1])
+    return {
+        "seed": r.seed, "steps": r.n_steps, "duration_s": r.duration, "total_reward": r.total_reward,
+        "speed_m_s": speed, "walks_10s": bool(walks),
+        "terminated": r.terminated, "truncated": r.truncated, "sim_unstable": r.sim_unstable,
+        "rmse_per_dof": per, "cumulative_rmse_deg": cumulative_rmse_deg(per),
+        "activation_sum": mean_bilateral(r.muscles, r.activation[steps], TABLE_MUSCLES),
+        "fiber_force_sum_N": mean_bilateral(r.muscles, r.fiber_force[steps], TABLE_MUSCLES),
+        "heel_strikes_r": strikes["r"].tolist(), "heel_strikes_l": strikes["l"].tolist(),
+        "stance_fraction_r": stance_fraction(r.time, r.vertical_grf("r"), strikes["r"], grf_threshold),
+        "stance_fraction_l": stance_fraction(r.time, r.vertical_grf("l"), strikes["l"], grf_threshold),
+        "step_symmetry_index": step_symmetry_index(strikes["r"], strikes["l"]),
+        "reward_terms_per_step": {k: nanmean(v) for k, v in r.rewards.items()},
+    }

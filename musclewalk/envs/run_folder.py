@@ -9,6 +9,8 @@ A run folder (``musclewalk act train --out RUN``, written by :mod:`musclewalk.tr
     RUN/model.zip           the final SB3 PPO model
     RUN/vecnormalize.pkl    observation-normalisation statistics, when VecNormalize is used
     RUN/checkpoints/        ppo_<steps>_steps.zip (+ vecnormalize_<steps>_steps.pkl), written atomically
+    RUN/best_model.zip      with --eval-freq: the policy that did best on the validation episodes (+
+                            vecnormalize_best.pkl); RUN/best_model.json records every validation and the best
     RUN/monitor/            SB3 Monitor CSVs, one per worker and session: <i>.monitor.csv, then
                             resume<S>_<i>.monitor.csv for a session resumed from the checkpoint at step S
     RUN/tb/                 TensorBoard logs (every reward term)
@@ -60,6 +62,9 @@ CONFIG_FILE = "config.json"
 VERSIONS_FILE = "versions.json"
 MODEL_FILE = "model.zip"
 VECNORMALIZE_FILE = "vecnormalize.pkl"
+BEST_MODEL_FILE = "best_model.zip"
+BEST_VECNORMALIZE_FILE = "vecnormalize_best.pkl"
+BEST_RECORD_FILE = "best_model.json"
 ENCODER_DIR = "encoder"
 #: The encoder artifact's own record (``musclewalk.encoders.base.ARTIFACT_FILE``), which names its ``kind``.
 ENCODER_ARTIFACT_FILE = "artifact.json"
@@ -245,6 +250,8 @@ def vecnormalize_for(model_path: Path) -> Path:
     """The VecNormalize statistics saved with a model file (final model or a checkpoint)."""
     if model_path.name == MODEL_FILE:
         return model_path.with_name(VECNORMALIZE_FILE)
+    if model_path.name == BEST_MODEL_FILE:
+        return model_path.with_name(BEST_VECNORMALIZE_FILE)
     return model_path.with_name(model_path.name.replace("ppo_", "vecnormalize_").replace(".zip", ".pkl"))
 
 

@@ -102,7 +102,8 @@ def opensim_ranges(model: str) -> Mapping[str, tuple[float, float]]:
 
 def wearer_spec(cfg: WalkConfig) -> mujoco.MjSpec:
     """The model of ``cfg`` as an editable spec, with its physics' edits (:func:`~musclewalk.model.stepping.
-    physics_spec`), its impairment and its device's cuffs applied."""
+    physics_spec`), its impairment, its device's cuffs, its feet's torsional friction and its physics timestep
+    applied."""
     spec = physics_spec(cfg.physics, load_spec(cfg.model))
     if cfg.impairment is not None:
         from musclewalk.model.impairments import apply_impairment, load_impairment
@@ -114,6 +115,8 @@ def wearer_spec(cfg: WalkConfig) -> mujoco.MjSpec:
         add_cuffs(spec, load_device(cfg.device))
     if cfg.foot_torsional_friction > 0:
         set_torsional_friction(spec, cfg.foot_torsional_friction)
+    if cfg.physics_timestep is not None:
+        spec.option.timestep = cfg.physics_timestep
     return spec
 
 

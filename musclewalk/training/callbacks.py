@@ -204,3 +204,114 @@ class BehaviourCloningCallback(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+class BestPolicyCallback(BaseCallback):
+    """Validation and keep-best (``--eval-freq``): whenever training crosses a multiple of ``freq`` env steps (at
+    a rollout start, right after a PPO update, as :class:`AtomicCheckpointCallback`), runs ``episodes``
+    deterministic episodes of the current policy on ``make_env()`` from reset seeds ``seed``, ``seed + 1``, ...
+    and keeps the best policy so far as ``RUN/best_model.zip`` (with ``vecnormalize_best.pkl``).
+
+    Best: the most episodes walking 10 s at 1.2 +- 0.2 m/s (``walks_10s`` of
+    :func:`musclewalk.envs.rollout.episode_metrics`, as ``act evaluate`` counts them), ties broken by the lowest
+    mean cumulative RMSE (deg, on the env's clock). Observations are normalised with the run's current
+    VecNormalize statistics, not updated. ``RUN/best_model.json`` records every validation and the best, written
+    atomically before the model (a resumed run reads it back; were the model file not the recorded best's, the
+    record falls back to the validation that matches the file). With ``patience`` > 0 training stops after that
+    many validations in a row without a new best (recorded as ``stopped_early``; a resumed run stays stopped).
+    Logs ``eval/walking_10s``, ``eval/cumulative_rmse_deg`` and ``eval/mean_speed_m_s``."""
+
+    def __init__(self, run_dir: str | os.PathLike[str], make_env: Callable[[], Any], freq: int, episodes: int = 5,
+                 seed: int = 1000, patience: int = 0, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        from musclewalk.envs.run_folder import BEST_MODEL_FILE, BEST_RECORD_FILE
+
+        self.make_env = make_env
+        self.model_path = Path(run_dir) / BEST_MODEL_FILE
+        self.record_path = Path(run_dir) / BEST_RECORD_FILE
+        self.freq, self.episodes, self.seed, self.patience = int(freq), int(episodes), int(seed), int(patience)
+        self.validations: list[dict[str, Any]] = []
+        self.best: dict[str, Any] | None = None
+        self.stopped_early = False
+        self._last = 0
+        self._env: Any = None
+
+    @staticmethod
+    def score(entry: dict[str, Any]) -> tuple[int, float]:
+        """The order of validations: more walking episodes first, then a lower mean cumulative RMSE (NaN last)."""
+        rmse = float(entry["cumulative_rmse_deg"])
+        return int(entry["walking_10s"]), -rmse if math.isfinite(rmse) else -math.inf
+
+    def _on_training_start(self) -> None:
+        from musclewalk.configs import read_json_object
+        from musclewalk.envs.run_folder import check_model_file
+
+        self._last = self.num_timesteps
+        if self.record_path.is_file():  # a resumed run: the validations so far and the best among them
+            rec = read_json_object(self.record_path, "validation record")
+            everything = list(rec.get("validations", []))
+            # the steps past the checkpoint resumed from are trained again, and validated again
+            self.validations = [v for v in everything if v["num_timesteps"] <= self.num_timesteps]
+            self.stopped_early = bool(rec.get("stopped_early", False))
+            saved = check_model_file(self.model_path) if self.model_path.is_file() else None
+            kept = [v for v in everything if v["num_timesteps"] == saved]  # the saved policy stays the one to beat
+            self.best = kept[-1] if kept else None
+        self._env = self.make_env()
+
+    def _on_training_end(self) -> None:
+        if self._env is not None:
+            self._env.close()
+            self._env = None
+
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps // self.freq > self._last // self.freq:
+            self.validate()
+
+    def _on_step(self) -> bool:
+        return not self.stopped_early
+
+    def _since_best(self) -> int:
+        """Validations after the best one (all of them without a best)."""
+        if self.best is None:
+            return len(self.validations)
+        return sum(v["num_timesteps"] > self.best["num_timesteps"] for v in self.validations)
+
+    def validate(self) -> dict[str, Any]:
+        """Run the validation episodes now, record them, and save the policy if it is the best so far."""
+        import numpy as np
+
+        from musclewalk.atomic_io import atomic_write_json
+        from musclewalk.envs.rollout import episode_metrics, record_episode
+
+        self._last = self.num_timesteps
+        vn = self.model.get_vec_normalize_env()
+
+        def act(obs: Any) -> Any:
+            action, _ = self.model.predict(vn.normalize_obs(obs) if vn is not None else obs, deterministic=True)
+            return action
+
+        eps = [episode_metrics(record_episode(self._env, act, seed=self.seed + i)) for i in range(self.episodes)]
+        entry = {"num_timesteps": int(self.num_timesteps), "episodes": self.episodes,
+                 "seeds": [self.seed + i for i in range(self.episodes)],
+                 "walking_10s": int(sum(e["walks_10s"] for e in eps)),
+                 "cumulative_rmse_deg": float(np.mean([e["cumulative_rmse_deg"] for e in eps])),
+                 "mean_speed_m_s": float(np.nanmean([e["speed_m_s"] for e in eps])),
+                 "mean_episode_duration_s": float(np.mean([e["duration_s"] for e in eps]))}
+        self.validations.append(entry)
+        improved = self.best is None or self.score(entry) > self.score(self.best)
+        if improved:
+            self.best = entry
+        if self.patience and self._since_best() >= self.patience:
+            self.stopped_early = True
+        atomic_write_json(self.record_path, {
+            "rule": "most episodes walking 10 s at 1.2 +- 0.2 m/s, then the lowest mean cumulative RMSE (deg)",
+            "model": self.model_path.name, "best": self.best, "patience": self.patience,
+            "stopped_early": self.stopped_early, "validations": self.validations})
+        if improved:
+            save_model(self.model, self.model_path)
+        for k in ("walking_10s", "cumulative_rmse_deg", "mean_speed_m_s"):
+            self.logger.record(f"eval/{k}", entry[k])
+        if self.verbose:
+            print(f"validation at {entry['num_timesteps']}: {entry['walking_10s']}/{self.episodes} walk, "
+                  f"RMSE {entry['cumulative_rmse_deg']:.1f} deg{' (best)' if improved else ''}")
+        return entry

@@ -155,6 +155,15 @@ class TrainConfig:
     checkpoint_freq: int = field(default=500_000, metadata={
         "help": "env steps between checkpoints (taken at the first rollout boundary past each multiple)"})
     keep_checkpoints: int = field(default=3, metadata={"help": "checkpoints kept (the newest)"})
+    eval_freq: int = field(default=0, metadata={
+        "help": "env steps between validations (at the first rollout boundary past each multiple): eval_episodes "
+                "deterministic episodes of the current policy; the best is kept as RUN/best_model.zip (most "
+                "episodes walking 10 s at 1.2 +- 0.2 m/s, then the lowest mean cumulative RMSE). 0: off"})
+    eval_episodes: int = field(default=5, metadata={"help": "episodes per validation"})
+    eval_seed: int = field(default=1000, metadata={
+        "help": "reset seed of the first validation episode (then +1 each); apart from act evaluate's 0, 1, ..."})
+    eval_patience: int = field(default=0, metadata={
+        "help": "stop training after this many validations in a row without a new best (0: never stop early)"})
     progress_bar: bool = field(default=True, metadata={"help": "show a progress bar on the console"})
 
     def __post_init__(self) -> None:
@@ -186,6 +195,14 @@ class TrainConfig:
                              f"{self.dagger_rounds}, {self.critic_warmup_steps}, {self.ppo_bc_steps}")
         if self.torch_threads < 0:
             raise ValueError(f"TrainConfig.torch_threads must be >= 0, got {self.torch_threads}")
+        for name in ("eval_freq", "eval_patience"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"TrainConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.eval_episodes < 1:
+            raise ValueError(f"TrainConfig.eval_episodes must be >= 1, got {self.eval_episodes}")
+        if self.eval_patience and not self.eval_freq:
+            raise ValueError(f"TrainConfig.eval_patience {self.eval_patience} needs eval_freq > 0 (validations to "
+                             "count), got eval_freq 0")
         for name in ("pi_layers", "vf_layers"):
             if not getattr(self, name) or min(getattr(self, name)) < 1:
                 raise ValueError(f"TrainConfig.{name} needs at least one layer of width >= 1, got "

@@ -185,6 +185,13 @@ def _callbacks(config: TrainConfig, run_dir: Path, plugin: RewardPlugin | None) 
                                             config.batch_size, after_steps=config.critic_warmup_steps,
                                             seed=config.seed))
     own.append(AtomicCheckpointCallback(run_dir, config.checkpoint_freq, config.keep_checkpoints, extra))
+    if config.eval_freq > 0:  # after the checkpoint: a kill while validating loses no checkpoint
+        from musclewalk.training.callbacks import BestPolicyCallback
+
+        own.append(BestPolicyCallback(
+            run_dir, lambda: make_env(config.env_id, dict(config.env_kwargs), action_transform=config.action_transform,
+                                      max_episode_steps=config.max_episode_steps),
+            config.eval_freq, config.eval_episodes, config.eval_seed, config.eval_patience))
     return own + ([] if plugin is None else list(plugin.callbacks))
 
 

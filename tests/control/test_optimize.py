@@ -353,8 +353,14 @@ def test_stride_time_and_cadence_term_by_hand():
     still = dataclasses.replace(still, grf_r=np.full(600, 600.0), grf_l=np.full(600, 600.0))  # no strike
     assert math.isnan(stride_time(still))
     assert episode_cost(still, on).cost - episode_cost(still, off).cost == pytest.approx(30.0 * cycle, rel=1e-9)
+    # a stage's own target: 1.05 s instead of the reference's cycle; the record's 1.0-s strides pay 0.05 s
+    stage = OptimizeConfig(cadence_weight=30.0, stride_time=1.05, symmetry_weight=0, effort_weight=0, speed=1.0,
+                           lean_weight=0)
+    assert episode_cost(r, stage).cost - episode_cost(r, off).cost == pytest.approx(30.0 * 0.05, rel=1e-9)
     with pytest.raises(ValueError, match="cadence_weight"):
         OptimizeConfig(cadence_weight=-1.0)
+    with pytest.raises(ValueError, match="stride_time must be in"):
+        OptimizeConfig(stride_time=0.0)
 
 
 def test_knee_peak_term_by_hand():

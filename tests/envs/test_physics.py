@@ -299,3 +299,44 @@ def test_torsional_friction_resists_a_twist_on_one_sphere():
     # held below the limit (mu_t N = 1.96 N m; soft-contact creep only), sliding above it (MuJoCo's pyramid
     # resists a pure twist somewhat beyond mu_t N: 3 N m leaves ~0.4 N m, ~86 rad/s after 2 s)
     assert spins[0.02, 1.0] < 1.0 and spins[0.02, 3.0] > 50.0
+
+
+def _deepest_walk_mm(env_kwargs: dict[str, object], seconds: float = 10.0) -> tuple[float, int]:
+    """Deepest foot-sphere penetration (mm) of the v4 2-D walker over ``seconds`` from phase 0, and the physics
+    steps per control step."""
+    from musclewalk.control.params import ReflexParams
+    from musclewalk.control.reflex import ReflexController
+
+    p = ReflexParams.load(REPO / "assets" / "controllers" / "reflex_2d_1.25_v4.json")
+    c = ReflexController(p, None, {**p.env_kwargs, **env_kwargs})
+    env = c.make_env(int(round(seconds / 0.01)))
+    obs, _ = env.reset(seed=0, options={"phase": 0.0})
+    c.reset(env)
+    d = env.unwrapped.physics.data
+    deepest = 0.0
+    for _ in range(int(round(seconds / 0.01))):
+        obs, _, term, trunc, _ = env.step(c.act(obs))
+        deepest = max([deepest] + [-d.contact[i].dist for i in range(d.ncon)])
+        assert not term, "the walker fell"
+    n = env.unwrapped.n_substeps
+    env.close()
+    return 1e3 * deepest, n
+
+
+def test_a_smaller_physics_timestep_keeps_the_walking_feet_within_10_mm():
+    """At 0.005 s a toe that the contact pushes back to the surface leaves the ground for one physics step, and
+    the foot, loaded by its muscles and free, is driven ~14 mm into the ground before the next step's contact
+    stops it; at 0.0025 s (4 physics steps per 10-ms control step) the same walk stays within ~6 mm."""
+    coarse, n_coarse = _deepest_walk_mm({})
+    fine, n_fine = _deepest_walk_mm({"physics_timestep": 0.0025})
+    assert (n_coarse, n_fine) == (2, 4)
+    assert coarse > 10.0 and fine < 7.0
+
+
+def test_physics_timestep_is_checked():
+    from musclewalk.envs.config import WalkConfig
+
+    with pytest.raises(ValueError, match="physics_timestep must be in"):
+        WalkConfig(physics_timestep=0.02)
+    with pytest.raises(ValueError, match="physics_timestep must be in"):
+        WalkConfig(physics_timestep=float("nan"))
