@@ -32,10 +32,10 @@
 #   bash assets/controllers/make_reflex_3d.sh --v4 GENERATIONS   # draft3 retuned on musclewalk/Walk3D-v4 (v4 physics:
 #       the knee muscles' moments in OpenSim's sign, no path movers; draft3 walks 20 s from 4 of its 5 perturbed
 #       starts there): the cost of --perturbed-heel on 8 perturbed starts -> runs/r3d_v4/best.json
-#   bash assets/controllers/make_reflex_3d.sh --v4-heel GENERATIONS   # from reflex_3d_1.25_v4_draft.json (which lands
-#       foot-flat or toes-down on about 1 left strike in 40): the same cost with the free foot pitch at heel strike
-#       raised from 0.1 to 0.25 rad (humans land about 0.2-0.35 rad toes-up), so every strike, not only the rare flat
-#       one, pulls toward a heel landing -> runs/r3d_v4_heel/best.json
+#   bash assets/controllers/make_reflex_3d.sh --v4-heel GENERATIONS   # from reflex_3d_1.25_v4_draft.json, whose one
+#       flat landing in about twenty is the left foot's first, 0.1 s after the start: the --v4 cost plus the worst
+#       strike's shortfall below 0.1 rad charged 200 per rad (--heel-worst-weight; the mean term barely sees one
+#       strike) -> runs/r3d_v4_heel/best.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -97,8 +97,8 @@ if [[ "${1:-}" == "--v4" ]]; then
     exit 0
 fi
 if [[ "${1:-}" == "--v4-heel" ]]; then
-    perturbed 67 assets/controllers/reflex_3d_1.25_v4_draft.json runs/r3d_v4_heel "$2" 8 0.02 0.04 \
-        --speed-weight 60 --heel-weight 100 --heel-pitch 0.25 --env musclewalk/Walk3D-v4
+    perturbed 68 assets/controllers/reflex_3d_1.25_v4_draft.json runs/r3d_v4_heel "$2" 8 0.02 0.04 \
+        --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --heel-worst-weight 200 --env musclewalk/Walk3D-v4
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then

@@ -21,6 +21,9 @@ its cost (:func:`episode_cost`) is
     + heel_weight mean_strikes [heel_pitch - pitch]+ how far the foot lands short of toes-up by heel_pitch (rad;
                                                     pitch: the calcaneus' angle about z at each heel strike, as
                                                     ``control evaluate``'s heel-strike-first share reads it)
+    + heel_worst_weight max_strikes [heel_pitch - pitch]+  the same for the worst strike of either foot: one
+                                                    flat landing among twenty (often the first, from the
+                                                    start state) barely moves the mean
     + clock_weight RMSE_clock                       hip / knee / ankle against the reference on the episode's
                                                     own clock (deg; :func:`clock_rmse`)
     + knee_weight [knee_peak - knee_peak_max]+      mean over feet of the mean swing peak of knee flexion beyond
@@ -189,6 +192,9 @@ class OptimizeConfig:
     heel_weight: float = field(default=0.0, metadata={
         "help": "cost per rad of the mean shortfall of the foot's pitch at heel strike below heel_pitch (a foot "
                 "landing flat or toes first pays; 0: off)"})
+    heel_worst_weight: float = field(default=0.0, metadata={
+        "help": "cost per rad of the worst strike's shortfall of foot pitch below heel_pitch, over both feet (every "
+                "strike, the first one included, lands heel first; 0: off)"})
     knee_weight: float = field(default=0.0, metadata={
         "help": "cost per deg of the mean swing peak of knee flexion beyond knee_peak_max (mean over the feet; "
                 "0: off)"})
@@ -221,7 +227,8 @@ class OptimizeConfig:
                 raise ValueError(f"OptimizeConfig.{name} must be > 0, got {v!r}")
         for name in ("fall_weight", "speed_weight", "effort_weight", "symmetry_weight", "lean_weight", "lean_free",
                      "gait_weight", "stance_weight", "drift_weight", "yaw_weight", "flat_weight", "frontal_assist",
-                     "clock_weight", "cadence_weight", "heel_weight", "heel_pitch", "knee_weight", "knee_peak_max"):
+                     "clock_weight", "cadence_weight", "heel_weight", "heel_pitch", "knee_weight", "knee_peak_max",
+                     "heel_worst_weight"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"OptimizeConfig.{name} must be finite and >= 0, got {v!r}")
@@ -389,10 +396,11 @@ def flat_fraction(rec: EpisodeRecord) -> float:
     return float(np.mean(out))
 
 
-def heel_shortfall(rec: EpisodeRecord, heel_pitch: float) -> float:
+def heel_shortfall(rec: EpisodeRecord, heel_pitch: float, worst: bool = False) -> float:
     """Mean over heel strikes of ``max(heel_pitch - pitch, 0)`` (rad), mean over the feet: how far the foot lands
     short of toes-up by ``heel_pitch``. Strikes as :func:`step_symmetry` finds them, the pitch interpolated at each;
-    NaN without a recorded pitch, ``heel_pitch`` (the whole) for a foot without strikes."""
+    NaN without a recorded pitch, ``heel_pitch`` (the whole) for a foot without strikes. ``worst``: the largest
+    shortfall of any strike of either foot instead of the means."""
     if not rec.foot_pitch:
         return float("nan")
     t = np.arange(len(rec.grf_r)) * rec.dt
@@ -400,8 +408,9 @@ def heel_shortfall(rec: EpisodeRecord, heel_pitch: float) -> float:
     for s, grf in (("r", rec.grf_r), ("l", rec.grf_l)):
         st = heel_strikes_from_grf(t, grf)
         pitch = np.interp(st, t, rec.foot_pitch[s]) if st.size else np.zeros(0)
-        out.append(float(np.mean(np.maximum(heel_pitch - pitch, 0.0))) if st.size else float(heel_pitch))
-    return float(np.mean(out))
+        short = np.maximum(heel_pitch - pitch, 0.0)
+        out.append(float((np.max if worst else np.mean)(short)) if st.size else float(heel_pitch))
+    return float((max if worst else np.mean)(out))
 
 
 def step_symmetry(rec: EpisodeRecord) -> float:
@@ -494,6 +503,9 @@ def episode_cost(rec: EpisodeRecord, cfg: OptimizeConfig, phase: float = 0.0,
     heel = heel_shortfall(rec, cfg.heel_pitch)
     if cfg.heel_weight > 0:
         cost += cfg.heel_weight * (cfg.heel_pitch if math.isnan(heel) else heel)
+    if cfg.heel_worst_weight > 0:
+        worst = heel_shortfall(rec, cfg.heel_pitch, worst=True)
+        cost += cfg.heel_worst_weight * (cfg.heel_pitch if math.isnan(worst) else worst)
     g_rmse, sf = float("nan"), float("nan")
     c_rmse = float("nan")
     if cfg.clock_weight > 0:

@@ -113,6 +113,12 @@ def test_heel_pitch_term_by_hand():
     assert heel_shortfall(still, 0.1) == pytest.approx(((0.0 + 0.1 + 0.15) / 3 + 0.1) / 2)
     with pytest.raises(ValueError, match="heel_weight must be finite and >= 0"):
         OptimizeConfig(heel_weight=-1.0)
+    # the worst strike of either foot: the right foot's toes-first landing, 0.15 rad short
+    assert heel_shortfall(rec, 0.1, worst=True) == pytest.approx(0.15)
+    worst = OptimizeConfig(speed=1.0, effort_weight=0, symmetry_weight=0, heel_worst_weight=200.0, heel_pitch=0.1)
+    assert episode_cost(rec, worst).cost == pytest.approx(200.0 * 0.15)
+    assert heel_shortfall(still, 0.1, worst=True) == pytest.approx(0.15)  # a foot without strikes: heel_pitch
+    assert episode_cost(base, worst).cost == pytest.approx(200.0 * 0.1)   # no pitch recorded: the whole
 
 
 def test_frontal_assist_reaches_the_env_only_when_set():
