@@ -81,3 +81,16 @@ def test_a_resumed_run_keeps_the_saved_best(tmp_path, validated_run):
     cb._on_training_start()
     assert cb.best is not None and cb.best["num_timesteps"] == saved
     assert [v["num_timesteps"] for v in cb.validations] == [64, 128]
+
+
+def test_validation_leaves_training_unchanged(tmp_path, validated_run):
+    """The validation episodes run on their own env and draw no random numbers of PPO's: the same config without
+    them trains the same policy, bit for bit."""
+    import torch
+
+    from musclewalk.envs.run_folder import MODEL_FILE, load_run
+
+    plain = train(tiny_config(), tmp_path / "plain")
+    a = load_run(validated_run.run_dir, validated_run.run_dir / MODEL_FILE).model.policy.state_dict()
+    b = load_run(plain.run_dir, plain.run_dir / MODEL_FILE).model.policy.state_dict()
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
