@@ -6,6 +6,9 @@ A :class:`Rollout` holds ``n_frames = n_steps + 1`` frames (the reset state, the
 fibre forces, and the two feet's ground reaction forces; plus ``n_steps`` values of each reward term (step
 ``k``'s reward belongs to frame ``k + 1``). It is stored as a compressed ``.npz`` (radians) and as an OpenSim
 ``.mot`` (degrees, the OpenSim GUI convention: :func:`musclewalk.motion.mot.table_from_rollout`).
+
+:func:`episode_metrics` scores one rollout (tracking RMSE, speed, walking, heel strikes, stance, symmetry, muscle
+read-outs): ``act evaluate`` writes it, and training's validation (``act train --eval-freq``) ranks policies by it.
 """
 
 from __future__ import annotations
