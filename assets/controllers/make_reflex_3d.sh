@@ -35,7 +35,7 @@
 #   bash assets/controllers/make_reflex_3d.sh --v4-heel GENERATIONS   # from reflex_3d_1.25_v4_draft.json, whose one
 #       flat landing in about twenty is the left foot's first, 0.1 s after the start: the --v4 cost plus the worst
 #       strike's shortfall below 0.1 rad charged 200 per rad (--heel-worst-weight; the mean term barely sees one
-#       strike) -> runs/r3d_v4_heel/best.json
+#       strike) -> runs/r3d_v4_heel/best.json; at generation 65, reflex_3d_1.25_v4_heel.json
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)

@@ -123,6 +123,25 @@ def test_v4_3d_draft_walks_from_perturbed_starts():
         assert 45.0 < e["knee_swing_peak_r"] < 70.0 and 45.0 < e["knee_swing_peak_l"] < 70.0
 
 
+def test_v4_3d_heel_walker_lands_heel_first_where_the_draft_does_not():
+    """reflex_3d_1.25_v4_heel (the draft retuned with the worst strike's pitch charged): from reset seed 4 of the
+    perturbed protocol the draft's first left strike, 0.1 s after the start, lands toes-down; the heel walker's
+    every strike of both feet lands heel first, and it walks the 20 s within issue 12's bands (README: every target
+    on seeds 0-4, 9 of 10 seeds walk)."""
+    from musclewalk.control.gait import evaluate_params
+
+    kw = dict(seconds=20.0, phases=(0.4,), reset_noise=0.01, reset_seeds=(4,))
+    heel = evaluate_params(CONTROLLERS / "reflex_3d_1.25_v4_heel.json", **kw)["episodes"][0]
+    draft = evaluate_params(CONTROLLERS / "reflex_3d_1.25_v4_draft.json", **kw)["episodes"][0]
+    assert draft["heel_strike_first_l"] < 1.0
+    assert heel["heel_strike_first_r"] == heel["heel_strike_first_l"] == 1.0
+    assert not heel["fell"] and 1.15 < heel["speed"] < 1.35 and heel["lateral_drift"] < 0.3
+    assert 45.0 < heel["knee_swing_peak_r"] < 70.0 and 45.0 < heel["knee_swing_peak_l"] < 70.0
+    assert heel["symmetry_index"] < 0.1 and heel["trunk_lean_mean"] < 10.0
+    for s in "rl":
+        assert 0.55 <= heel[f"stance_fraction_{s}"] <= 0.65
+
+
 def test_v4_clock_walker_keeps_the_reference_clock():
     """The v4 demonstrator for PPO: over 10 s from phase 0.2 its RMSE on the reference's clock is about 12 deg where
     the v4 walker it started from drifts (about 19; README, v4 clock section)."""
