@@ -20,7 +20,7 @@ For each: the deepest foot-sphere penetration (mm, ``-dist`` of MuJoCo's contact
 the falls of the shipped v4 walkers (2-D: ``reflex_2d_1.25_v4.json`` from phase 0, 10 s; 3-D:
 ``reflex_3d_1.25_v4_draft.json`` from phase 0.4, reset noise 0.01, reset seeds 0..N-1, 20 s), the share of
 physics steps split, and ``env.step`` throughput under uniform random excitations (simulated s per wall s, one core,
-resets left out; the variants measured in turn, ``--repeats`` times, median).
+resets left out; ``bench_env.env_throughput``; the variants measured in turn, ``--repeats`` times, median).
 
     python benchmarks/probe_contact_substeps.py [--seeds 5] [--steps 4000] [--repeats 3] [--eps 0.0005] [--trace]
 """
@@ -29,16 +29,15 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
+from bench_env import env_throughput  # noqa: E402  (this folder: bench_env's env.step timing, 200 warm-up steps)
 
 import musclewalk.envs  # noqa: E402,F401  (registers the ids)
 import musclewalk.envs.physics as envphysics  # noqa: E402
@@ -142,22 +141,6 @@ def walk(params: Path, kw: dict[str, object], seconds: float, phase: float, seed
     return 1e3 * max(depth), t
 
 
-def throughput(env_id: str, kw: dict[str, object], steps: int) -> float:
-    env = gym.make(env_id, disable_env_checker=True, **kw)
-    env.reset(seed=0)
-    acts = np.random.default_rng(0).uniform(0, 1, (steps, env.action_space.shape[0])).astype(np.float32)
-    wall = 0.0
-    for a in acts:
-        t0 = time.perf_counter()
-        _, _, term, trunc, _ = env.step(a)
-        wall += time.perf_counter() - t0
-        if term or trunc:
-            env.reset()
-    dt = env.unwrapped.dt
-    env.close()
-    return steps * dt / wall
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=5, help="3-D perturbed starts (reset seeds 0..N-1)")
@@ -184,7 +167,8 @@ def main() -> None:
         for env_id in ("musclewalk/Walk3D-v4", "musclewalk/Walk2D-v4"):
             for name in names:
                 with variant(name) as kw:
-                    rates.setdefault((env_id, name), []).append(throughput(env_id, kw, a.steps))
+                    rates.setdefault((env_id, name), []).append(
+                        env_throughput(env_id, a.steps, kw)["env_sim_per_wall"])
     print("\n| env | " + " | ".join(f"{n}: env.step sim s / wall s" for n in names) + " |")
     print("|---|" + "---|" * len(names))
     for env_id in ("musclewalk/Walk3D-v4", "musclewalk/Walk2D-v4"):

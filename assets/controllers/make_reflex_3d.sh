@@ -36,6 +36,10 @@
 #       flat landing in about twenty is the left foot's first, 0.1 s after the start: the --v4 cost plus the worst
 #       strike's shortfall below 0.1 rad charged 200 per rad (--heel-worst-weight; the mean term barely sees one
 #       strike) -> runs/r3d_v4_heel/best.json; at generation 65, reflex_3d_1.25_v4_heel.json
+#   bash assets/controllers/make_reflex_3d.sh --v4-cadence STRIDE GENERATIONS   # toward the reference's cadence in
+#       steps (issue 13: the walkers stride every 0.94 s, the reference every 1.145 s): the --v4-heel cost plus the
+#       mean stride time against STRIDE charged 50 per s (--cadence-weight, --stride-time); STRIDE 1.0 starts from
+#       reflex_3d_1.25_v4_heel.json, 1.05 / 1.1 / 1.145 from the previous stage's best -> runs/r3d_v4_cadence_STRIDE
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -99,6 +103,18 @@ fi
 if [[ "${1:-}" == "--v4-heel" ]]; then
     perturbed 68 assets/controllers/reflex_3d_1.25_v4_draft.json runs/r3d_v4_heel "$2" 8 0.02 0.04 \
         --speed-weight 60 --heel-weight 100 --heel-pitch 0.1 --heel-worst-weight 200 --env musclewalk/Walk3D-v4
+    exit 0
+fi
+if [[ "${1:-}" == "--v4-cadence" ]]; then
+    case "$2" in
+        1.0) init=assets/controllers/reflex_3d_1.25_v4_heel.json; seed=69 ;;
+        1.05) init=runs/r3d_v4_cadence_1.0/best.json; seed=70 ;;
+        1.1) init=runs/r3d_v4_cadence_1.05/best.json; seed=71 ;;
+        1.145) init=runs/r3d_v4_cadence_1.1/best.json; seed=72 ;;
+        *) echo "--v4-cadence STRIDE: one of 1.0 1.05 1.1 1.145, got $2" >&2; exit 2 ;;
+    esac
+    perturbed "$seed" "$init" "runs/r3d_v4_cadence_$2" "$3" 8 0.02 0.04 --speed-weight 60 --heel-weight 100 \
+        --heel-pitch 0.1 --heel-worst-weight 200 --cadence-weight 50 --stride-time "$2" --env musclewalk/Walk3D-v4
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then
