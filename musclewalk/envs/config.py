@@ -76,7 +76,7 @@ class WalkConfig:
     physics_timestep: float | None = field(default=None, metadata={
         "help": "physics step (s; control_dt must be a multiple of it); None: the model's, 0.005. 0.0025 keeps the "
                 "feet within 10 mm of the ground while walking (a loaded sphere that leaves the ground for one step "
-                "lets the muscles slam the foot in), at about 0.6-0.85x the speed"})
+                "lets the muscles slam the foot in), at about 0.6x the speed (benchmarks/probe_contact_substeps.py)"})
     frontal_assist: float = field(default=0.0, metadata={
         "help": "training aid (3-D): strength of a virtual spring-damper holding the pelvis level and on heading and "
                 "the hips unadducted (musclewalk.envs.assist; 1: nearly planar); 0: none, as in every registered env"})
