@@ -27,8 +27,7 @@ import json
 import mujoco
 import numpy as np
 
-from musclewalk.control.params import ReflexParams
-from musclewalk.control.reflex import ReflexController
+from musclewalk.control.gait import load_controller
 from musclewalk.model.contact_law import depth_for_force, hunt_crossley_normal_force
 
 WALKERS = ("assets/controllers/reflex_2d_1.25_v2_footflat.json", "assets/controllers/reflex_3d_1.25_v3_draft.json")
@@ -39,11 +38,8 @@ def samples(params_file: str, seconds: float, phase: float = 0.0, seed: int = 0,
             env_kwargs: dict[str, object] | None = None) -> tuple[np.ndarray, list[str], list[float], float, float]:
     """``(n, 5)`` rows of (sphere index, radius m, depth m, rate m/s, MuJoCo normal force N), the sphere names and
     radii (m), the largest total force on one foot (N) and the simulated time walked (s)."""
-    p = ReflexParams.load(params_file)
-    kw = {**p.env_kwargs, **(env_kwargs or {})}
-    if reset_noise > 0:
-        kw.update(init="reference", reset_noise_scale=reset_noise)
-    c = ReflexController(p, None, kw)
+    c = load_controller(params_file, reset_noise=reset_noise)  # from the reference state, perturbed if asked
+    c.env_kwargs.update(env_kwargs or {})
     env = c.make_env(int(round(seconds / 0.01)))
     u = env.unwrapped
     ph = u.physics

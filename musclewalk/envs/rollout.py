@@ -8,7 +8,8 @@ fibre forces, and the two feet's ground reaction forces; plus ``n_steps`` values
 ``.mot`` (degrees, the OpenSim GUI convention: :func:`musclewalk.motion.mot.table_from_rollout`).
 
 :func:`episode_metrics` scores one rollout (tracking RMSE, speed, walking, heel strikes, stance, symmetry, muscle
-read-outs): ``act evaluate`` writes it, and training's validation (``act train --eval-freq``) ranks policies by it.
+read-outs) and :func:`summarise` aggregates those over episodes: ``act evaluate`` writes both, and training's
+validation (``act train --eval-freq``) ranks policies by the same figures.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import io
 import os
 import zipfile
 import zlib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ from musclewalk.envs.walk import WalkEnv
 from musclewalk.motion.gait_metrics import (
     DISPLACEMENTS,
     TABLE_MUSCLES,
+    TRANSLATIONS,
     cumulative_rmse_deg,
     heel_strikes_from_grf,
     mean_bilateral,
@@ -277,4 +279,36 @@ def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
         "stance_fraction_l": stance_fraction(r.time, r.vertical_grf("l"), strikes["l"], grf_threshold),
         "step_symmetry_index": step_symmetry_index(strikes["r"], strikes["l"]),
         "reward_terms_per_step": {k: nanmean(v) for k, v in r.rewards.items()},
+    }
+
+
+def _mean_dict(ds: Sequence[dict[str, float]]) -> dict[str, float]:
+    return {k: float(np.mean([d[k] for d in ds])) for k in ds[0]} if ds else {}
+
+
+def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Aggregate :func:`episode_metrics` dicts: means (and standard deviations, ddof 0) over episodes."""
+    if not episodes:
+        raise ValueError("no episodes to summarise")
+    dur = [e["duration_s"] for e in episodes]
+    rew = [e["total_reward"] for e in episodes]
+    cum = [e["cumulative_rmse_deg"] for e in episodes]
+    per = _mean_dict([e["rmse_per_dof"] for e in episodes])
+    return {
+        "episodes": len(episodes),
+        "mean_episode_duration_s": float(np.mean(dur)), "std_episode_duration_s": float(np.std(dur)),
+        "mean_cumulative_reward": float(np.mean(rew)), "std_cumulative_reward": float(np.std(rew)),
+        "cumulative_rmse_deg": float(np.mean(cum)), "std_cumulative_rmse_deg": float(np.std(cum)),
+        "rmse_per_dof": per, "rmse_units": {c: ("m" if c in TRANSLATIONS else "deg") for c in per},
+        "activation_sum": _mean_dict([e["activation_sum"] for e in episodes]),
+        "fiber_force_sum_N": _mean_dict([e["fiber_force_sum_N"] for e in episodes]),
+        "reward_terms_per_step": _mean_dict([e["reward_terms_per_step"] for e in episodes]),
+        "heel_strikes_r": [len(e["heel_strikes_r"]) for e in episodes],
+        "heel_strikes_l": [len(e["heel_strikes_l"]) for e in episodes],
+        **{k: nanmean([e[k] for e in episodes]) for k in ("stance_fraction_r", "stance_fraction_l",
+                                                             "step_symmetry_index")},
+        "mean_speed_m_s": nanmean([e["speed_m_s"] for e in episodes]),
+        "walking_10s": int(sum(e["walks_10s"] for e in episodes)),
+        "walking_episodes": int(sum(len(e["heel_strikes_r"]) >= 2 or len(e["heel_strikes_l"]) >= 2
+                                    for e in episodes)),
     }

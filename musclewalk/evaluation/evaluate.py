@@ -13,7 +13,6 @@ Metric definitions: :mod:`musclewalk.motion.gait_metrics`.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -22,15 +21,16 @@ import numpy as np
 import musclewalk.envs as envs
 from musclewalk.atomic_io import atomic_write_json, atomic_write_text
 from musclewalk.configs import read_json_object
-from musclewalk.envs.rollout import (  # episode_metrics lives by the Rollout; imported from here too
+from musclewalk.envs.rollout import (  # episode_metrics, summarise live by the Rollout; imported from here too
     REWARD_TERMS,
     Rollout,
     episode_metrics,
     make_run_env,
     record_episode,
+    summarise,
 )
 from musclewalk.envs.run_folder import RunConfig, load_run, read_run_config
-from musclewalk.motion.gait_metrics import TABLE_MUSCLES, TRANSLATIONS, nanmean
+from musclewalk.motion.gait_metrics import TABLE_MUSCLES
 
 EVALUATION_FILE = "evaluation.json"
 EVALUATION_MD = "evaluation.md"
@@ -71,38 +71,6 @@ def run_label(run: RunConfig | str | os.PathLike[str]) -> str:
     if config.reward == "goal":
         return f"{label}{residual} (goal only)"
     return label + residual
-
-
-def _mean_dict(ds: Sequence[dict[str, float]]) -> dict[str, float]:
-    return {k: float(np.mean([d[k] for d in ds])) for k in ds[0]} if ds else {}
-
-
-def summarise(episodes: Sequence[dict[str, Any]]) -> dict[str, Any]:
-    """Aggregate :func:`episode_metrics` dicts: means (and standard deviations, ddof 0) over episodes."""
-    if not episodes:
-        raise ValueError("no episodes to summarise")
-    dur = [e["duration_s"] for e in episodes]
-    rew = [e["total_reward"] for e in episodes]
-    cum = [e["cumulative_rmse_deg"] for e in episodes]
-    per = _mean_dict([e["rmse_per_dof"] for e in episodes])
-    return {
-        "episodes": len(episodes),
-        "mean_episode_duration_s": float(np.mean(dur)), "std_episode_duration_s": float(np.std(dur)),
-        "mean_cumulative_reward": float(np.mean(rew)), "std_cumulative_reward": float(np.std(rew)),
-        "cumulative_rmse_deg": float(np.mean(cum)), "std_cumulative_rmse_deg": float(np.std(cum)),
-        "rmse_per_dof": per, "rmse_units": {c: ("m" if c in TRANSLATIONS else "deg") for c in per},
-        "activation_sum": _mean_dict([e["activation_sum"] for e in episodes]),
-        "fiber_force_sum_N": _mean_dict([e["fiber_force_sum_N"] for e in episodes]),
-        "reward_terms_per_step": _mean_dict([e["reward_terms_per_step"] for e in episodes]),
-        "heel_strikes_r": [len(e["heel_strikes_r"]) for e in episodes],
-        "heel_strikes_l": [len(e["heel_strikes_l"]) for e in episodes],
-        **{k: nanmean([e[k] for e in episodes]) for k in ("stance_fraction_r", "stance_fraction_l",
-                                                             "step_symmetry_index")},
-        "mean_speed_m_s": nanmean([e["speed_m_s"] for e in episodes]),
-        "walking_10s": int(sum(e["walks_10s"] for e in episodes)),
-        "walking_episodes": int(sum(len(e["heel_strikes_r"]) >= 2 or len(e["heel_strikes_l"]) >= 2
-                                    for e in episodes)),
-    }
 
 
 def evaluate_run(run_dir: str | os.PathLike[str], episodes: int = 5, *, checkpoint: str | None = None,

@@ -30,6 +30,12 @@ def save_model(model: Any, path: str | os.PathLike[str], extra: Callable[[Path],
     return atomic_write(path, model.save)
 
 
+def crossed_multiple(last: int, now: int, freq: int) -> bool:
+    """Whether the step count went past a multiple of ``freq`` between ``last`` and ``now`` (env steps): when the
+    periodic callbacks (checkpoints, validations) act, at the first rollout boundary past each multiple."""
+    return now // freq > last // freq
+
+
 class RewardTermsCallback(BaseCallback):
     """Logs the mean over each rollout of every reward term in the step infos as ``reward_terms/<term>``."""
 
@@ -77,7 +83,7 @@ class AtomicCheckpointCallback(BaseCallback):
         self._last = self.num_timesteps
 
     def _on_rollout_start(self) -> None:
-        if self.num_timesteps // self.freq > self._last // self.freq:
+        if crossed_multiple(self._last, self.num_timesteps, self.freq):
             self.save()
 
     def _on_step(self) -> bool:
@@ -264,7 +270,7 @@ class BestPolicyCallback(BaseCallback):
             self._env = None
 
     def _on_rollout_start(self) -> None:
-        if self.num_timesteps // self.freq > self._last // self.freq:
+        if crossed_multiple(self._last, self.num_timesteps, self.freq):
             self.validate()
 
     def _on_step(self) -> bool:
@@ -278,10 +284,8 @@ class BestPolicyCallback(BaseCallback):
 
     def validate(self) -> dict[str, Any]:
         """Run the validation episodes now, record them, and save the policy if it is the best so far."""
-        import numpy as np
-
         from musclewalk.atomic_io import atomic_write_json
-        from musclewalk.envs.rollout import episode_metrics, record_episode
+        from musclewalk.envs.rollout import episode_metrics, record_episode, summarise
 
         self._last = self.num_timesteps
         vn = self.model.get_vec_normalize_env()
@@ -290,13 +294,12 @@ class BestPolicyCallback(BaseCallback):
             action, _ = self.model.predict(vn.normalize_obs(obs) if vn is not None else obs, deterministic=True)
             return action
 
-        eps = [episode_metrics(record_episode(self._env, act, seed=self.seed + i)) for i in range(self.episodes)]
+        s = summarise([episode_metrics(record_episode(self._env, act, seed=self.seed + i))
+                       for i in range(self.episodes)])
         entry = {"num_timesteps": int(self.num_timesteps), "episodes": self.episodes,
                  "seeds": [self.seed + i for i in range(self.episodes)],
-                 "walking_10s": int(sum(e["walks_10s"] for e in eps)),
-                 "cumulative_rmse_deg": float(np.mean([e["cumulative_rmse_deg"] for e in eps])),
-                 "mean_speed_m_s": float(np.nanmean([e["speed_m_s"] for e in eps])),
-                 "mean_episode_duration_s": float(np.mean([e["duration_s"] for e in eps]))}
+                 **{k: s[k] for k in ("walking_10s", "cumulative_rmse_deg", "mean_speed_m_s",
+                                      "mean_episode_duration_s")}}
         self.validations.append(entry)
         improved = self.best is None or self.score(entry) > self.score(self.best)
         if improved:
