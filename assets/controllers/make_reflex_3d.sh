@@ -40,6 +40,10 @@
 #       steps (issue 13: the walkers stride every 0.94 s, the reference every 1.145 s): the --v4-heel cost plus the
 #       mean stride time against STRIDE charged 50 per s (--cadence-weight, --stride-time); STRIDE 1.0 starts from
 #       reflex_3d_1.25_v4_heel.json, 1.05 / 1.1 / 1.145 from the previous stage's best -> runs/r3d_v4_cadence_STRIDE
+#   bash assets/controllers/make_reflex_3d.sh --v4-shape GENERATIONS   # the gait's shape (issue 13: on its own
+#       cycles the heel walker's hip flexes 12 deg less than the reference's and its hip / knee / ankle cycles are
+#       16.7 deg off): the --v4-heel cost with the gait-cycle term weighed 1 per deg instead of 0.2, and the mean
+#       stride time against the reference's 1.145 s charged 20 per s -> runs/r3d_v4_shape
 set -euo pipefail
 cost=(--env musclewalk/Walk3D-v3 --speed 1.25 --init-activation 0.05 --gait-weight 0.2 --stance-weight 30
       --lean-weight 50 --drift-weight 10 --yaw-weight 20 --flat-weight 30 --fall-survival-only --workers 2)
@@ -115,6 +119,12 @@ if [[ "${1:-}" == "--v4-cadence" ]]; then
     esac
     perturbed "$seed" "$init" "runs/r3d_v4_cadence_$2" "$3" 8 0.02 0.04 --speed-weight 60 --heel-weight 100 \
         --heel-pitch 0.1 --heel-worst-weight 200 --cadence-weight 50 --stride-time "$2" --env musclewalk/Walk3D-v4
+    exit 0
+fi
+if [[ "${1:-}" == "--v4-shape" ]]; then
+    perturbed 73 assets/controllers/reflex_3d_1.25_v4_heel.json runs/r3d_v4_shape "$2" 8 0.02 0.04 --speed-weight 60 \
+        --heel-weight 100 --heel-pitch 0.1 --heel-worst-weight 200 --gait-weight 1 --cadence-weight 20 \
+        --stride-time 1.145 --env musclewalk/Walk3D-v4
     exit 0
 fi
 if [[ "${1:-}" == "--steer" ]]; then

@@ -17,7 +17,15 @@ Gait metrics of one episode (:func:`gait_metrics`; heel strikes are the vertical
 - ``trunk_lean``: mean and peak |forward pitch of the torso| (deg; torso body Euler angle about z);
 - gait cycles of hip flexion, knee angle and ankle angle per foot (0..100 % between its strikes) and their
   RMSE (deg) against the reference's mean cycle (the reference is right-referenced; left cycles compare with
-  the right-leg reference, as in ``musclewalk compare``).
+  the right-leg reference, as in ``musclewalk compare``);
+- ``clock_cumulative_rmse``: what ``act evaluate`` reads for a policy that moves like this, and what a clone of
+  the controller inherits: the sum over the free rotational coordinates of the RMSE (deg) against the reference
+  on the env's phase clock, over the first :data:`CLOCK_SECONDS` s (``act evaluate``'s episode). It counts the
+  gait's shape, and its phase drift against the reference (a cadence off the reference's, a start that lags);
+- ``aligned_cumulative_rmse``: the same sum for the gait's mean right cycle (heel strike to heel strike,
+  time-normalised) against the reference's mean cycle, at the phase offset within +-0.1 cycle that minimises it
+  (``aligned_phase_offset``; the reference's phase 0 is its knee-extension event, about 3 % before contact).
+  It is what the clock figure would read if this gait were locked to the reference's clock: its shape alone.
 """
 
 from __future__ import annotations
@@ -37,9 +45,11 @@ from musclewalk.configs import atomic_write_bytes, atomic_write_json, atomic_wri
 from musclewalk.control.optimize import env_id_for
 from musclewalk.control.params import ReflexParams
 from musclewalk.control.reflex import ReflexController
-from musclewalk.envs.rollout import Rollout, record_episode
+from musclewalk.envs.rollout import Rollout, record_episode, tracking_rmse_per_dof
 from musclewalk.model.render import render_frame, write_animation
 from musclewalk.motion.gait_metrics import (
+    TRANSLATIONS,
+    cumulative_rmse_deg,
     heel_strikes_from_grf,
     knee_swing_peak,
     mean_stride_time,
@@ -51,6 +61,10 @@ from musclewalk.motion.gait_metrics import (
 )
 
 FloatArray = NDArray[np.float64]
+#: The episode (s) over which ``clock_cumulative_rmse`` is read: ``act evaluate``'s 10-s episodes.
+CLOCK_SECONDS = 10.0
+#: Phase offsets (cycles) tried by :func:`aligned_cumulative_rmse`.
+ALIGN_OFFSETS = np.round(np.arange(-0.1, 0.1 + 1e-9, 0.005), 3)
 N_PHASE = 101
 JOINTS: tuple[tuple[str, str], ...] = (("hip_flexion", "hip flexion"), ("knee_angle", "knee angle"),
                                       ("ankle_angle", "ankle angle"))
@@ -119,18 +133,62 @@ def record(ctrl: ReflexController, seconds: float, phase: float, gif_frames: lis
     return r, {k: np.asarray(v) for k, v in extra.items()}
 
 
-def reference_cycles(ctrl: ReflexController) -> dict[str, FloatArray]:
-    """The reference mean cycle of each joint of :data:`JOINTS` (right leg), deg, shape ``(N_PHASE,)``."""
+def aligned_cumulative_rmse(r: Rollout, strikes_r: FloatArray, reference: Any,
+                            offsets: FloatArray = ALIGN_OFFSETS) -> tuple[float, float]:
+    """The shape of a gait against the reference, phase drift removed.
+
+    Args:
+        r: the episode; its free rotational coordinates (``r.free_coordinates`` but the translations) are scored.
+        strikes_r: right heel-strike times (s), shape ``(n,)``; cycles between consecutive strikes.
+        reference: a :class:`~musclewalk.motion.reference.ReferenceMotion` (rad), right-referenced.
+        offsets: phase offsets (cycles) of the reference tried.
+
+    Returns:
+        ``(sum over coordinates of the RMSE in deg between the mean right cycle and the reference's mean cycle
+        sampled at phases linspace(0, 1, N_PHASE) + offset, at the offset minimising that sum; the offset)``;
+        ``(nan, nan)`` with fewer than 2 strikes.
+    """
+    coords = [c for c in r.free_coordinates if c not in TRANSLATIONS]
+    if len(strikes_r) < 2:
+        return float("nan"), float("nan")
+    q = np.stack([r.coordinate(c) for c in coords], axis=1)
+    mean_cycle = np.mean(segment_cycles(r.time, q, strikes_r, N_PHASE), axis=0)  # (N_PHASE, n_coords) rad
+    cols = [reference.index(c) for c in coords]
+    u = np.linspace(0.0, 1.0, N_PHASE)
+    best = (math.inf, math.nan)
+    for off in offsets:
+        ref = reference.sample(u + float(off))[0][:, cols]
+        total = float(np.sum(np.rad2deg(np.sqrt(np.mean((mean_cycle - ref) ** 2, axis=0)))))
+        if total < best[0]:
+            best = (total, float(off))
+    return best
+
+
+def clock_cumulative_rmse(r: Rollout, seconds: float = CLOCK_SECONDS) -> float:
+    """``act evaluate``'s cumulative RMSE (deg, :func:`~musclewalk.motion.gait_metrics.cumulative_rmse_deg`) of the
+    episode's first ``seconds`` s against the reference on the env's phase clock."""
+    return cumulative_rmse_deg(tracking_rmse_per_dof(r, seconds))
+
+
+def reference_motion(ctrl: ReflexController) -> Any:
+    """The controller's env's reference (a :class:`~musclewalk.motion.reference.ReferenceMotion`, rad)."""
     from musclewalk.envs.walk import load_reference
 
-    ref = load_reference(str(ctrl.env_kwargs.get("reference", "overground")))
+    return load_reference(str(ctrl.env_kwargs.get("reference", "overground")))
+
+
+def reference_cycles(ctrl: ReflexController) -> dict[str, FloatArray]:
+    """The reference mean cycle of each joint of :data:`JOINTS` (right leg), deg, shape ``(N_PHASE,)``."""
+    ref = reference_motion(ctrl)
     pos, _ = ref.sample(np.linspace(0.0, 1.0, N_PHASE))
     return {j: np.rad2deg(pos[:, ref.index(f"{j}_r")]) for j, _ in JOINTS}
 
 
 def gait_metrics(r: Rollout, extra: dict[str, FloatArray], ref: dict[str, FloatArray],
-                 threshold: float = 50.0) -> tuple[dict[str, Any], dict[str, FloatArray]]:
-    """Metrics of one episode (module docstring) and its gait cycles ``{"knee_angle_r": (n, N_PHASE) deg}``."""
+                 threshold: float = 50.0, reference: Any = None) -> tuple[dict[str, Any], dict[str, FloatArray]]:
+    """Metrics of one episode (module docstring) and its gait cycles ``{"knee_angle_r": (n, N_PHASE) deg}``;
+    ``ref``: :func:`reference_cycles`; ``reference``: the :class:`~musclewalk.motion.reference.ReferenceMotion` for
+    ``aligned_cumulative_rmse`` (NaN without it)."""
     t = r.time
     x, z = r.coordinate("pelvis_tx"), r.coordinate("pelvis_tz")
     m: dict[str, Any] = {"duration": r.duration, "fell": bool(r.terminated or r.sim_unstable),
@@ -154,6 +212,9 @@ def gait_metrics(r: Rollout, extra: dict[str, FloatArray], ref: dict[str, FloatA
             m[f"rmse_{j}_{s}"] = float(np.mean([rmse(ci, ref[j]) for ci in c])) if len(c) else float("nan")
         m[f"knee_swing_peak_{s}"] = knee_swing_peak(t, np.rad2deg(r.coordinate(f"knee_angle_{s}")), st, N_PHASE)
     m["symmetry_index"] = step_symmetry_index(strikes["r"], strikes["l"])
+    m["clock_cumulative_rmse"] = clock_cumulative_rmse(r)
+    m["aligned_cumulative_rmse"], m["aligned_phase_offset"] = (
+        aligned_cumulative_rmse(r, strikes["r"], reference) if reference is not None else (math.nan, math.nan))
     lean = np.rad2deg(np.abs(extra["torso_pitch"][1:]))
     m["trunk_lean_mean"] = float(np.mean(lean)) if lean.size else float("nan")
     m["trunk_lean_peak"] = float(np.max(lean)) if lean.size else float("nan")
@@ -251,7 +312,7 @@ def evaluate_params(params: str | os.PathLike[str] | ReflexParams, *, seconds: f
                          "--reset-noise S > 0")
     ctrl = load_controller(params, env, init_activation, reset_noise)
     secs = seconds or _default_seconds(ctrl)
-    ref = reference_cycles(ctrl)
+    ref, reference = reference_cycles(ctrl), reference_motion(ctrl)
     episodes, cycles = [], []
     if out:
         Path(out).mkdir(parents=True, exist_ok=True)
@@ -259,7 +320,7 @@ def evaluate_params(params: str | os.PathLike[str] | ReflexParams, *, seconds: f
     for ph in phases:
         for seed in seeds:
             r, extra = record(ctrl, secs, ph, seed=seed)
-            m, c = gait_metrics(r, extra, ref)
+            m, c = gait_metrics(r, extra, ref, reference=reference)
             m["phase"] = float(ph)
             m["reset_seed"] = seed
             episodes.append(m)
@@ -292,8 +353,9 @@ def evaluation_markdown(ev: dict[str, Any]) -> str:
     lines = [f"# Reflex controller: {ev['params']}", "", f"{ev['env_id']}, {ev['seconds']:g} s episodes from reference "
              f"phases {', '.join(f'{p:g}' for p in ev['phases'])}{perturbed}; env kwargs `{ev['env_kwargs']}`.", "",
              "| # | phase | duration (s) | fell | speed (m/s) | stance r / l | SI | knee peak r / l (deg) | "
-             "heel first r / l | trunk lean mean / peak (deg) | lateral drift (m) | knee RMSE r (deg) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "heel first r / l | trunk lean mean / peak (deg) | lateral drift (m) | knee RMSE r (deg) | "
+             f"cumulative RMSE on the clock, first {CLOCK_SECONDS:g} s / aligned (deg) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for k, e in enumerate(ev["episodes"]):
         seed = f" (seed {e['reset_seed']})" if noise > 0 else ""
         lines.append(f"| {k} | {e['phase']:.2f}{seed} | {e['duration']:.2f} | {e['fell']} | {_f(e['speed'])} | "
@@ -301,7 +363,8 @@ def evaluation_markdown(ev: dict[str, Any]) -> str:
                      f"{_f(e['knee_swing_peak_r'], 1)} / {_f(e['knee_swing_peak_l'], 1)} | "
                      f"{_f(e['heel_strike_first_r'])} / {_f(e['heel_strike_first_l'])} | "
                      f"{_f(e['trunk_lean_mean'], 1)} / {_f(e['trunk_lean_peak'], 1)} | {_f(e['lateral_drift'])} | "
-                     f"{_f(e['rmse_knee_angle_r'], 1)} |")
+                     f"{_f(e['rmse_knee_angle_r'], 1)} | {_f(e.get('clock_cumulative_rmse'), 1)} / "
+                     f"{_f(e.get('aligned_cumulative_rmse'), 1)} |")
     lines += ["", "## Targets (issue 12)", "", "| metric | target | met on every start |", "|---|---|---|"]
     for key, (lo, hi) in TARGETS.items():
         lines.append(f"| {key} | {lo:g} .. {hi:g} | {s['targets_met'][key]} |")

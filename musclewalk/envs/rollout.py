@@ -248,20 +248,31 @@ def record_episode(env: Any, policy: Policy, seed: int = 0, max_steps: int | Non
 WALK_SPEED_M_S, WALK_DURATION_S = (1.0, 1.4), 10.0
 
 
-def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
-    """Metrics of one rollout (defined in :data:`musclewalk.evaluation.evaluate.DEFINITIONS`, which writes them):
-    cumulative and per-DoF RMSE (deg; m for translations) on the env's phase clock, speed (m/s), ``walks_10s``, heel
-    strikes (s), stance fractions, step symmetry, summed muscle read-outs and mean reward terms."""
+def tracking_rmse_per_dof(r: Rollout, seconds: float | None = None) -> dict[str, float]:
+    """Per-DoF RMSE of a rollout's free coordinates against the reference on the env's phase clock (rad, m for
+    translations; :func:`~musclewalk.motion.gait_metrics.per_dof_rmse`), over the policy's frames ``1..n_steps``
+    (the reset frame is the reference itself), or only those at ``time <= seconds``. ``pelvis_tx`` and
+    ``pelvis_tz`` are compared as displacements from the reset state."""
     free = [r.coordinate_names.index(c) for c in r.free_coordinates]
-    # displacements (pelvis_tx, pelvis_tz) from the reset state; the errors over the policy's frames 1..n_steps
     q = r.coordinates[:, free].copy()
     ref = r.reference[:, free].copy()
     for j, c in enumerate(r.free_coordinates):
         if c in DISPLACEMENTS:
             q[:, j] -= q[0, j]
             ref[:, j] -= ref[0, j]
+    end = r.n_steps + 1 if seconds is None else int(np.searchsorted(r.time, seconds + 1e-9, side="right"))
+    start = 1 if r.n_steps >= 1 else 0
+    if end <= start:
+        raise ValueError(f"no policy frame at time <= {seconds} s (the rollout's frames start at {r.time[start]} s)")
+    return per_dof_rmse(r.free_coordinates, q[start:end], ref[start:end], displacements=False)
+
+
+def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
+    """Metrics of one rollout (defined in :data:`musclewalk.evaluation.evaluate.DEFINITIONS`, which writes them):
+    cumulative and per-DoF RMSE (deg; m for translations) on the env's phase clock, speed (m/s), ``walks_10s``, heel
+    strikes (s), stance fractions, step symmetry, summed muscle read-outs and mean reward terms."""
     steps = slice(1, None) if r.n_steps >= 1 else slice(None)
-    per = per_dof_rmse(r.free_coordinates, q[steps], ref[steps], displacements=False)
+    per = tracking_rmse_per_dof(r)
     strikes = {s: heel_strikes_from_grf(r.time, r.vertical_grf(s), grf_threshold) for s in "rl"}
     tx = r.coordinate_names.index("pelvis_tx")
     speed = float((r.coordinates[-1, tx] - r.coordinates[0, tx]) / r.duration) if r.duration > 0 else float("nan")

@@ -123,3 +123,68 @@ def test_perturbed_starts_differ_by_reset_seed_and_reach_the_cli(tmp_path, capsy
     capsys.readouterr()
     assert main(["control", "evaluate", str(f), "--phases", "0.3", "--perturbed", "3"]) == 2
     assert "needs --reset-noise" in capsys.readouterr().err
+
+
+def _reference_walker(lag=0.0, hip_offset_deg=0.0, phase0=0.3, seconds=10.0):
+    """A walker that is the reference's mean cycle itself, ``lag`` cycles behind the env's clock, with a constant
+    ``hip_offset_deg`` on hip_flexion_r; the right foot is loaded for 60 % of each of its cycles."""
+    from musclewalk.envs.walk import load_reference
+
+    ref = load_reference("overground")
+    T = ref.cycle_duration
+    t = np.arange(0.0, seconds + 0.005, 0.01)
+    clock = phase0 + t / T
+    names = tuple(ref.coordinate_names)
+    reference = ref.sample(clock, cumulative=True)[0]
+    q = ref.sample(clock - lag, cumulative=True)[0]
+    q[:, names.index("pelvis_tx")] = reference[:, names.index("pelvis_tx")]
+    q[:, names.index("hip_flexion_r")] += np.deg2rad(hip_offset_deg)
+    walker_phase = (clock - lag) % 1.0
+    loaded = np.where((walker_phase > 0.002) & (walker_phase < 0.6), 700.0, 0.0)
+    grf_r = np.c_[np.zeros(len(t)), loaded, np.zeros(len(t))]
+    free = tuple(c for c in names if not c.startswith("lumbar") and "hip_rotation" not in c)
+    n = len(t)
+    r = Rollout(time=t, phase=clock, coordinate_names=names, free_coordinates=free, tracked_coordinates=free,
+                coordinates=q, reference=reference, muscles=("a",), activation=np.zeros((n, 1)),
+                fiber_force=np.zeros((n, 1)), grf_r=grf_r, grf_l=grf_r[::-1].copy(), cycle_duration=T,
+                rewards={"reward": np.zeros(n - 1)})
+    strikes = np.array([(k + lag - phase0) * T for k in range(1, 20) if 0 < (k + lag - phase0) * T < seconds])
+    return r, ref, strikes, free
+
+
+def test_aligned_rmse_sees_the_shape_and_not_the_lag():
+    from musclewalk.control.gait import aligned_cumulative_rmse
+
+    # the reference itself, 0.08 cycle late: on its own cycles nothing is left but the cycles' linear interpolation
+    # between 10-ms frames (0.01-0.04 deg per coordinate, 11 coordinates)
+    r, ref, strikes, _ = _reference_walker(lag=0.08)
+    base, offset = aligned_cumulative_rmse(r, strikes, ref)
+    assert offset == pytest.approx(0.0, abs=1e-9) and base < 0.25
+    # hip 1 deg more flexed: 1 deg more
+    r, ref, strikes, _ = _reference_walker(lag=0.08, hip_offset_deg=1.0)
+    total, offset = aligned_cumulative_rmse(r, strikes, ref)
+    assert offset == pytest.approx(0.0, abs=1e-9) and total == pytest.approx(1.0 + base, abs=0.03)
+    # the cycles cut 0.05 cycle after the strikes: the best offset finds them again
+    total2, offset2 = aligned_cumulative_rmse(r, strikes + 0.05 * ref.cycle_duration, ref)
+    assert offset2 == pytest.approx(0.05, abs=1e-9) and total2 == pytest.approx(total, abs=0.05)
+    assert aligned_cumulative_rmse(r, strikes[:1], ref) != aligned_cumulative_rmse(r, strikes[:1], ref)  # NaN
+
+
+def test_clock_rmse_counts_the_lag_as_act_evaluate_does():
+    from musclewalk.control.gait import clock_cumulative_rmse
+    from musclewalk.motion.gait_metrics import TRANSLATIONS
+
+    r0, _, _, _ = _reference_walker(lag=0.0, hip_offset_deg=2.0)
+    assert clock_cumulative_rmse(r0) == pytest.approx(2.0, abs=1e-9)  # in phase: the offset alone
+    # 0.08 cycle late over 8 whole cycles: each coordinate's RMSE is that of the mean cycle against itself moved by
+    # 0.08, which a dense sampling of one cycle gives independently
+    r, ref, _, free = _reference_walker(lag=0.08)
+    seconds = 8 * ref.cycle_duration
+    u = np.linspace(0.0, 1.0, 20000, endpoint=False)
+    a, b = ref.sample(u)[0], ref.sample(u - 0.08)[0]
+    want = sum(np.rad2deg(np.sqrt(np.mean((a[:, ref.index(c)] - b[:, ref.index(c)]) ** 2)))
+               for c in free if c not in TRANSLATIONS)
+    assert clock_cumulative_rmse(r, seconds) == pytest.approx(want, rel=0.01)
+    assert want > 20.0
+    with pytest.raises(ValueError, match="no policy frame"):
+        clock_cumulative_rmse(r, 0.0)
