@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from musclewalk.configs import atomic_write_bytes, atomic_write_json, atomic_write_text
+from musclewalk.control import optimize
 from musclewalk.control.optimize import env_id_for
 from musclewalk.control.params import ReflexParams
 from musclewalk.control.reflex import ReflexController
@@ -68,6 +69,7 @@ ALIGN_OFFSETS = np.round(np.arange(-0.1, 0.1 + 1e-9, 0.005), 3)
 N_PHASE = 101
 JOINTS: tuple[tuple[str, str], ...] = (("hip_flexion", "hip flexion"), ("knee_angle", "knee angle"),
                                       ("ankle_angle", "ankle angle"))
+assert tuple(j for j, _ in JOINTS) == optimize.GAIT_JOINTS  # reference_cycles is the optimiser's
 #: What the issue asks of a shipped walk (checked in ``evaluation.md``).
 TARGETS: dict[str, tuple[float, float]] = {
     "speed": (1.15, 1.35), "stance_fraction": (0.55, 0.65), "symmetry_index": (0.0, 0.1),
@@ -171,17 +173,15 @@ def clock_cumulative_rmse(r: Rollout, seconds: float = CLOCK_SECONDS) -> float:
 
 
 def reference_motion(ctrl: ReflexController) -> Any:
-    """The controller's env's reference (a :class:`~musclewalk.motion.reference.ReferenceMotion`, rad)."""
-    from musclewalk.envs.walk import load_reference
-
-    return load_reference(str(ctrl.env_kwargs.get("reference", "overground")))
+    """The controller's env's reference (a :class:`~musclewalk.motion.reference.ReferenceMotion`, rad; the
+    optimiser's per-process cache, :func:`musclewalk.control.optimize.reference_motion`)."""
+    return optimize.reference_motion(str(ctrl.env_kwargs.get("reference", "overground")))
 
 
 def reference_cycles(ctrl: ReflexController) -> dict[str, FloatArray]:
-    """The reference mean cycle of each joint of :data:`JOINTS` (right leg), deg, shape ``(N_PHASE,)``."""
-    ref = reference_motion(ctrl)
-    pos, _ = ref.sample(np.linspace(0.0, 1.0, N_PHASE))
-    return {j: np.rad2deg(pos[:, ref.index(f"{j}_r")]) for j, _ in JOINTS}
+    """The reference mean cycle of each joint of :data:`JOINTS` (right leg), deg, shape ``(N_PHASE,)``: the
+    optimiser's gait-term reference (:func:`musclewalk.control.optimize.reference_cycles`; read-only, cached)."""
+    return optimize.reference_cycles(str(ctrl.env_kwargs.get("reference", "overground")))
 
 
 def gait_metrics(r: Rollout, extra: dict[str, FloatArray], ref: dict[str, FloatArray],

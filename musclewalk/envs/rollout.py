@@ -260,18 +260,25 @@ def tracking_rmse_per_dof(r: Rollout, seconds: float | None = None) -> dict[str,
         if c in DISPLACEMENTS:
             q[:, j] -= q[0, j]
             ref[:, j] -= ref[0, j]
-    end = r.n_steps + 1 if seconds is None else int(np.searchsorted(r.time, seconds + 1e-9, side="right"))
+    frames = _policy_frames(r, seconds)
+    return per_dof_rmse(r.free_coordinates, q[frames], ref[frames], displacements=False)
+
+
+def _policy_frames(r: Rollout, seconds: float | None = None) -> slice:
+    """The frames the policy produced, ``1..n_steps`` (all of them for a rollout without steps), or those of them
+    at ``time <= seconds``."""
     start = 1 if r.n_steps >= 1 else 0
+    end = r.n_steps + 1 if seconds is None else int(np.searchsorted(r.time, seconds + 1e-9, side="right"))
     if end <= start:
         raise ValueError(f"no policy frame at time <= {seconds} s (the rollout's frames start at {r.time[start]} s)")
-    return per_dof_rmse(r.free_coordinates, q[start:end], ref[start:end], displacements=False)
+    return slice(start, end)
 
 
 def episode_metrics(r: Rollout, grf_threshold: float = 50.0) -> dict[str, Any]:
     """Metrics of one rollout (defined in :data:`musclewalk.evaluation.evaluate.DEFINITIONS`, which writes them):
     cumulative and per-DoF RMSE (deg; m for translations) on the env's phase clock, speed (m/s), ``walks_10s``, heel
     strikes (s), stance fractions, step symmetry, summed muscle read-outs and mean reward terms."""
-    steps = slice(1, None) if r.n_steps >= 1 else slice(None)
+    steps = _policy_frames(r)
     per = tracking_rmse_per_dof(r)
     strikes = {s: heel_strikes_from_grf(r.time, r.vertical_grf(s), grf_threshold) for s in "rl"}
     tx = r.coordinate_names.index("pelvis_tx")
